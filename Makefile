@@ -1,0 +1,35 @@
+# mesocrete — the two commands a lab user needs: `make run` and `make test`.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+WORKERS ?= 1
+STAMP  := $(VENV)/.installed
+
+.PHONY: run test test-fast bench install clean
+
+$(STAMP): pyproject.toml
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install -q --upgrade pip
+	$(BIN)/pip install -q -e '.[test]'
+	@touch $(STAMP)
+
+install: $(STAMP)
+
+## Set everything up and serve the UI and API on http://127.0.0.1:8000 (WORKERS=N workers).
+run: $(STAMP)
+	WORKERS=$(WORKERS) bash scripts/run.sh
+
+## The whole test suite.
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+## Everything except the long physics runs and the browser.
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not slow and not browser"
+
+## Benchmark table (see docs/BENCHMARKS.md).
+bench: $(STAMP)
+	$(BIN)/python -m bench
+
+clean:
+	rm -rf $(VENV) build *.egg-info .pytest_cache

@@ -1,0 +1,257 @@
+"""SpecimenSpec: the one definition of a specimen.
+
+Every other part of mesocrete (geometry, solver, API, archive, viewer) converts from this
+model once. Units: mm, N, MPa, s (DESIGN §2). Defaults follow the paper
+(`reference/paper.md`) where it gives a value; every other constant is documented here,
+fixed once, and never re-tuned per specimen.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+#: Largest specimen accepted (estimated cells). 200 000 cells is a real specimen; beyond it
+#: one run would hold a worker for hours, so the API refuses it before queueing.
+MAX_CELLS = 200_000
+
+#: Paper Table 1: JSCE grading, diameter (mm) -> share of the aggregate area (%).
+JSCE_GRADING: tuple[tuple[float, float], ...] = (
+    (6.0, 12.0), (8.0, 14.0), (10.0, 13.0), (12.0, 11.0),
+    (14.0, 13.0), (16.0, 11.0), (18.0, 11.0), (20.0, 15.0),
+)
+
+PositiveMm = Annotated[float, Field(gt=0)]
+
+
+class _Model(BaseModel):
+    # Unknown fields are errors (a typo must not silently fall back to a default);
+    # NaN and infinities are refused at the edge.
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+
+
+class Geometry(_Model):
+    width_mm: float = Field(100.0, gt=0, le=10_000, description="Specimen width D (mm).")
+    height_mm: float = Field(200.0, gt=0, le=10_000, description="Specimen height H (mm).")
+    thickness_mm: float = Field(
+        1.0, gt=0, le=10_000,
+        description="Out-of-plane thickness (mm); forces scale with it, stresses do not.")
+    cell_size_mm: float | None = Field(
+        2.0, gt=0,
+        description="Mean cell size (mm): the square root of the mean Voronoi cell area. "
+                    "Ignored when n_cells is given.")
+    n_cells: int | None = Field(
+        None, ge=4, description="Target number of Voronoi cells (overrides cell_size_mm).")
+    seed: int = Field(0, ge=0, lt=2**32, description="Random seed for nuclei and aggregates.")
+
+    @property
+    def area_mm2(self) -> float:
+        return self.width_mm * self.height_mm
+
+    @property
+    def mean_cell_size_mm(self) -> float:
+        """Cell size actually used (mm), from n_cells when given."""
+        if self.n_cells is not None:
+            return math.sqrt(self.area_mm2 / self.n_cells)
+        assert self.cell_size_mm is not None
+        return self.cell_size_mm
+
+    @property
+    def estimated_cells(self) -> int:
+        return int(round(self.area_mm2 / self.mean_cell_size_mm**2))
+
+    @model_validator(mode="after")
+    def _check_cells(self) -> "Geometry":
+        if self.n_cells is None and self.cell_size_mm is None:
+            raise ValueError("give cell_size_mm or n_cells")
+        if self.n_cells is None and self.cell_size_mm > min(self.width_mm, self.height_mm):
+            raise ValueError(
+                f"cell_size_mm ({self.cell_size_mm}) is larger than the specimen's smaller "
+                f"side ({min(self.width_mm, self.height_mm)} mm)")
+        if self.estimated_cells > MAX_CELLS:
+            raise ValueError(
+                f"about {self.estimated_cells} cells requested; the limit is {MAX_CELLS} "
+                "(increase cell_size_mm or reduce the specimen)")
+        return self
+
+
+class GradingClass(_Model):
+    diameter_mm: float = Field(gt=0, le=1000, description="Aggregate diameter (mm).")
+    percent: float = Field(ge=0, le=100, description="Share of the aggregate area (%).")
+
+
+class Aggregates(_Model):
+    enabled: bool = Field(True, description="False gives a mortar-only specimen.")
+    grading: tuple[GradingClass, ...] = Field(
+        tuple(GradingClass(diameter_mm=d, percent=p) for d, p in JSCE_GRADING),
+        description="Grading curve: diameter (mm) and share of the aggregate area (%), "
+                    "summing to 100. Default: paper Table 1 (JSCE).")
+    area_fraction: float = Field(
+        0.38, gt=0, le=0.7, description="Target aggregate area / specimen area (-).")
+    min_cluster_fill: float = Field(
+        0.8, gt=0, le=1.0,
+        description="A candidate aggregate is accepted only if its cluster of free cells "
+                    "covers at least this fraction of the nominal circle area (-); keeps "
+                    "each class close to its diameter instead of leaving slivers.")
+
+    @model_validator(mode="after")
+    def _check_grading(self) -> "Aggregates":
+        if self.enabled:
+            if not self.grading:
+                raise ValueError("grading is empty")
+            total = sum(c.percent for c in self.grading)
+            if abs(total - 100.0) > 1e-6:
+                raise ValueError(f"grading percentages sum to {total:g}, not 100")
+            diameters = [c.diameter_mm for c in self.grading]
+            if len(set(diameters)) != len(diameters):
+                raise ValueError("grading diameters must be distinct")
+        return self
+
+    @property
+    def max_diameter_mm(self) -> float:
+        return max((c.diameter_mm for c in self.grading), default=0.0)
+
+
+class Mortar(_Model):
+    tensile_strength_mpa: float = Field(
+        3.48, gt=0, le=100, description="Tensile strength f_t (MPa); F_tmax = b·t·f_t.")
+    elastic_modulus_mpa: float = Field(
+        21876.0, gt=0, le=1e6, description="Elastic modulus E (MPa), paper eq. 1.")
+    poisson_ratio: float = Field(0.18, ge=0, lt=0.5, description="Poisson's ratio ν (-).")
+
+
+class Materials(_Model):
+    mortar: Mortar = Mortar()
+    aggregate_elastic_modulus_mpa: float = Field(
+        50000.0, gt=0, le=1e7,
+        description="Aggregate modulus (MPa). Typical crushed stone (granite, limestone: "
+                    "40–70 GPa); the paper does not give it.")
+    aggregate_poisson_ratio: float = Field(
+        0.2, ge=0, lt=0.5, description="Aggregate Poisson's ratio (-).")
+    interface_strength_factor: float = Field(
+        0.8, gt=0, le=1.0,
+        description="Interface strength / mortar strength (-), paper §3.1: 0.8.")
+    interface_stiffness_factor: float = Field(
+        0.8, gt=0, le=1.0, description="Interface stiffness / mortar stiffness (-).")
+    crack_width_max_mm: float = Field(
+        0.003, gt=0, le=1.0,
+        description="Crack width at which a normal spring carries no more tension "
+                    "(mm), paper §3.1: 0.003.")
+    compressive_strain_factor: float = Field(
+        0.002, gt=0, le=0.1,
+        description="δ_cmax = factor·(h1+h2): compressive yield of a normal spring (-), "
+                    "paper §3.1: 0.002.")
+    cohesion_factor: float = Field(
+        2.0, gt=0, le=20,
+        description="Shear cohesion c = factor·f_t of an uncracked spring (-).")
+    friction_angle_deg: float = Field(
+        37.0, ge=0, lt=89,
+        description="Mohr–Coulomb friction angle φ of mortar and interface springs (deg): "
+                    "shear capacity = c·b·t + tan φ·(normal compression).")
+    residual_friction_angle_deg: float = Field(
+        30.0, ge=0, lt=89,
+        description="Friction angle kept by a cracked spring (deg).")
+    density_kg_m3: float = Field(
+        2400.0, gt=0, le=30_000,
+        description="Density (kg/m³); only relevant without mass scaling.")
+
+
+class Plates(_Model):
+    restraint: Literal["bonded", "friction"] = Field(
+        "friction",
+        description="Lateral restraint of the specimen at the loading plates: 'bonded' "
+                    "(no slip) or Coulomb 'friction' with friction_coefficient.")
+    friction_coefficient: float = Field(
+        0.1, ge=0, le=2.0, description="Plate–specimen friction coefficient (-).")
+    elastic_modulus_mpa: float = Field(
+        210000.0, gt=0, le=1e8,
+        description="Plate modulus (MPa, steel 210 GPa) for the contact half-spring.")
+
+
+class Loading(_Model):
+    deliver: Literal["modulus", "peak", "full"] = Field(
+        "full",
+        description="What the run must deliver: 'modulus' (elastic stage only), 'peak' "
+                    "(curve up to the peak) or 'full' (softening branch); the solver "
+                    "stops as soon as that is known.")
+    strain_increment: float = Field(
+        2e-5, gt=0, le=1e-2,
+        description="Axial strain added per load increment in the elastic stage (-).")
+    min_strain_increment: float = Field(
+        2e-6, gt=0, le=1e-2,
+        description="Smallest increment, used where springs are cracking (-).")
+    stop_stress_fraction: float = Field(
+        0.3, gt=0, lt=1,
+        description="Post-peak: stop when the stress falls below this fraction of the "
+                    "peak (-).")
+    max_strain: float = Field(
+        0.01, gt=0, le=0.2, description="Stop at this axial strain in any case (-).")
+    n_frames: int = Field(
+        20, ge=0, le=500,
+        description="Frames (crack width per facet, displacement per body) recorded at "
+                    "evenly spaced strains, plus one at the peak.")
+
+
+class Solver(_Model):
+    time_step_safety: float = Field(
+        0.9, gt=0, le=1.5,
+        description="Time step as a fraction of the computed stable limit (-). Values "
+                    "above 1 are refused by the solver; the bound lets tests show that.")
+    damping: float = Field(
+        0.6, ge=0, lt=1,
+        description="Local non-viscous damping coefficient α (Cundall) (-).")
+    tolerance: float = Field(
+        1e-4, gt=0, le=0.1,
+        description="Relaxation criterion: out-of-balance force norm / reaction force "
+                    "norm (-), paper §4 step 7.")
+    max_iterations: int = Field(
+        20000, ge=10, le=10_000_000,
+        description="Most relaxation steps in one load increment.")
+    mass_scaling: bool = Field(
+        True,
+        description="Quasi-static mass scaling: every body gets the mass that makes the "
+                    "common time step stable, so small cells do not slow the run. "
+                    "Off: real masses from density.")
+    skip_balanced: bool = Field(
+        False,
+        description="Skip bodies already in balance (paper §4 step 7).")
+
+
+class SpecimenSpec(_Model):
+    """A concrete specimen in uniaxial compression: geometry, aggregates, materials,
+    plates, loading and solver settings. Canonical JSON + SHA-256 identify it."""
+
+    name: str | None = Field(None, max_length=200, description="Optional label.")
+    geometry: Geometry = Geometry()
+    aggregates: Aggregates = Aggregates()
+    materials: Materials = Materials()
+    plates: Plates = Plates()
+    loading: Loading = Loading()
+    solver: Solver = Solver()
+
+    @model_validator(mode="after")
+    def _check_fit(self) -> "SpecimenSpec":
+        g, a = self.geometry, self.aggregates
+        smaller = min(g.width_mm, g.height_mm)
+        if a.enabled and a.max_diameter_mm > smaller:
+            raise ValueError(
+                f"the largest aggregate ({a.max_diameter_mm:g} mm) is larger than the "
+                f"specimen's smaller side ({smaller:g} mm)")
+        if self.loading.min_strain_increment > self.loading.strain_increment:
+            raise ValueError("loading.min_strain_increment exceeds loading.strain_increment")
+        return self
+
+    def canonical_json(self) -> str:
+        """Sorted keys, no whitespace, the name left out (a label does not change physics)."""
+        data = self.model_dump(mode="json", exclude={"name"})
+        return json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+    def spec_hash(self) -> str:
+        return hashlib.sha256(self.canonical_json().encode()).hexdigest()
+
+    def with_seed(self, seed: int) -> "SpecimenSpec":
+        return self.model_copy(update={"geometry": self.geometry.model_copy(update={"seed": seed})})
