@@ -66,6 +66,14 @@ class Mesh:
     #: minimum cell area ratio, warnings (plain JSON-able values).
     stats: dict = field(default_factory=dict)
 
+    # --- added by the geometry generator (optional, so hand-built meshes need not fill them)
+    facet_vertices: np.ndarray = field(
+        default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
+    #   (n_facets, 2) int64: vertex indices of facet_endpoints (same order)
+    boundary_vertices: np.ndarray = field(
+        default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
+    #   (n_edges, 2) int64: vertex indices of boundary_endpoints (same order)
+
     @property
     def n_cells(self) -> int:
         return len(self.area)

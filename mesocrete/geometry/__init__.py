@@ -1,0 +1,11 @@
+"""Geometry: SpecimenSpec → bounded Voronoi Mesh with graded aggregates (paper §2).
+
+One job per module: sampling (nuclei), voronoi (bounded tessellation), cells (mass
+properties), facets (neighbour edges), aggregates (grading and placement), builder
+(orchestration and report), mesh (the Mesh contract).
+"""
+
+from .builder import MIN_CELL_AREA_RATIO, build_mesh
+from .mesh import Mesh
+
+__all__ = ["Mesh", "build_mesh", "MIN_CELL_AREA_RATIO"]

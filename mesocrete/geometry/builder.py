@@ -1,0 +1,147 @@
+"""build_mesh: SpecimenSpec → Mesh (paper §2.1 steps 1–6, DESIGN §3).
+
+Orchestration only: nuclei (sampling.py), bounded Voronoi (voronoi.py), mass properties
+(cells.py), facets (facets.py), aggregates (aggregates.py), then the placement report.
+Deterministic: the same spec gives byte-identical arrays.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..spec import SpecimenSpec
+from .aggregates import place_aggregates
+from .cells import polygon_properties
+from .facets import build_facets
+from .mesh import (FACET_AGGREGATE, FACET_INTERFACE, FACET_MORTAR, PHASE_AGGREGATE,
+                   PHASE_MORTAR, Mesh)
+from .sampling import sample_nuclei
+from .voronoi import bounded_voronoi
+
+#: Smallest cell area / mean cell area that the generator guarantees (-). Every cell
+#: contains the disk of radius r/2 around its nucleus (spacing r, edge margin r/2), so
+#: its area is at least π r²/4 ≈ 0.48 × the mean cell area at the calibrated density
+#: (sampling.DENSITY = 0.6155 points per r²); 0.4 leaves room for the count fluctuation
+#: and for specimens of only a few cells across. Measured: 0.52–0.56 for C1–C5.
+MIN_CELL_AREA_RATIO = 0.4
+
+#: The achieved aggregate area fraction is reported as short of the target when it falls
+#: below it by more than this (absolute, -).
+AREA_FRACTION_TOLERANCE = 0.02
+
+
+def build_mesh(spec: SpecimenSpec) -> Mesh:
+    """The bounded Voronoi mesh of `spec` with its aggregates assigned."""
+    geometry = spec.geometry
+    width, height = geometry.width_mm, geometry.height_mm
+    cell_size = geometry.mean_cell_size_mm
+
+    nuclei, spacing = sample_nuclei(width, height, cell_size, geometry.seed)
+    vertices, offsets, cell_vertices = bounded_voronoi(nuclei, width, height, spacing)
+    area, centroid, polar_moment = polygon_properties(vertices, offsets, cell_vertices, nuclei)
+    facets = build_facets(vertices, offsets, cell_vertices, centroid, width, height)
+    n_cells = len(area)
+    on_boundary = np.zeros(n_cells, dtype=bool)
+    on_boundary[facets.boundary_cell] = True
+
+    specimen_area = width * height
+    aggregates = spec.aggregates
+    if aggregates.enabled:
+        placement = place_aggregates(
+            centroid, area, on_boundary, facets.cells,
+            [(c.diameter_mm, c.percent) for c in aggregates.grading],
+            aggregates.area_fraction * specimen_area, aggregates.min_cluster_fill,
+            cell_size, width, height, geometry.seed)
+        cell_aggregate = placement.cell_aggregate
+        aggregate_diameter = placement.diameter
+        aggregate_center_cell = placement.center_cell
+    else:
+        placement = None
+        cell_aggregate = np.full(n_cells, -1, dtype=np.int32)
+        aggregate_diameter = np.zeros(0, dtype=np.float64)
+        aggregate_center_cell = np.zeros(0, dtype=np.int64)
+
+    phase = np.where(cell_aggregate >= 0, PHASE_AGGREGATE, PHASE_MORTAR).astype(np.int8)
+    first, second = cell_aggregate[facets.cells[:, 0]], cell_aggregate[facets.cells[:, 1]]
+    facet_kind = np.full(len(first), FACET_INTERFACE, dtype=np.int8)
+    facet_kind[(first < 0) & (second < 0)] = FACET_MORTAR
+    facet_kind[(first >= 0) & (first == second)] = FACET_AGGREGATE
+
+    stats = _placement_stats(spec, area, phase, placement, len(facets.length))
+    return Mesh(
+        width=float(width), height=float(height), thickness=float(geometry.thickness_mm),
+        vertices=vertices, cell_vertex_offsets=offsets, cell_vertices=cell_vertices,
+        nuclei=nuclei, centroid=centroid, area=area, polar_moment=polar_moment,
+        phase=phase, aggregate=cell_aggregate.astype(np.int32), on_boundary=on_boundary,
+        facet_cells=facets.cells, facet_endpoints=facets.endpoints,
+        facet_length=facets.length, facet_midpoint=facets.midpoint,
+        facet_normal=facets.normal, facet_h=facets.h, facet_kind=facet_kind,
+        boundary_cell=facets.boundary_cell, boundary_side=facets.boundary_side,
+        boundary_endpoints=facets.boundary_endpoints,
+        boundary_length=facets.boundary_length, boundary_h=facets.boundary_h,
+        aggregate_diameter=aggregate_diameter, aggregate_center_cell=aggregate_center_cell,
+        stats=stats,
+        facet_vertices=facets.vertices, boundary_vertices=facets.boundary_vertices,
+    )
+
+
+def _placement_stats(spec: SpecimenSpec, area: np.ndarray, phase: np.ndarray,
+                     placement, n_facets: int) -> dict:
+    """The JSON-able placement report stored in Mesh.stats."""
+    geometry, aggregates = spec.geometry, spec.aggregates
+    width, height = geometry.width_mm, geometry.height_mm
+    specimen_area = width * height
+    n_cells = len(area)
+    mean_area = specimen_area / n_cells
+    target = aggregates.area_fraction if aggregates.enabled else 0.0
+    achieved = float(area[phase == PHASE_AGGREGATE].sum() / specimen_area)
+    warnings: list[str] = []
+    classes = []
+    if placement is not None:
+        for plan, placed in zip(placement.plans, placement.placed):
+            classes.append({"diameter_mm": plan.diameter_mm, "percent": plan.percent,
+                            "planned": plan.planned, "placed": placed})
+            if placed < plan.planned:
+                warnings.append(
+                    f"{plan.diameter_mm:g} mm aggregates: placed {placed} of {plan.planned} "
+                    f"planned (no free spot left that a cluster of at least "
+                    f"{aggregates.min_cluster_fill:g} × the nominal area fits)")
+        n_missing = sum(plan.planned - placed
+                        for plan, placed in zip(placement.plans, placement.placed))
+        if achieved < target - AREA_FRACTION_TOLERANCE:
+            if n_missing:
+                reason = f"{n_missing} planned aggregates found no room"
+            else:
+                # Every planned aggregate fits, but the clusters (boundary cells stay
+                # mortar, earlier stones cut into the disks) cover less than the circles.
+                nominal = sum(p.nominal_area * n for p, n in zip(placement.plans, placement.placed))
+                fill = achieved * specimen_area / nominal if nominal else 0.0
+                reason = (f"every planned aggregate was placed, but their cell clusters "
+                          f"cover {fill:.2f} of the nominal circles on average")
+            warnings.append(
+                f"{width:g} × {height:g} mm specimen cannot reach area fraction {target:g} "
+                f"with aggregates up to {aggregates.max_diameter_mm:g} mm: achieved "
+                f"{achieved:.3f} ({reason})")
+        elif achieved > target + AREA_FRACTION_TOLERANCE:
+            warnings.append(
+                f"aggregate area fraction {achieved:.3f} exceeds the target {target:g}: the "
+                f"cell clusters are coarse compared with the aggregates (cell size "
+                f"{geometry.mean_cell_size_mm:g} mm)")
+    min_ratio = float(area.min() / mean_area)
+    if min_ratio < MIN_CELL_AREA_RATIO:
+        warnings.append(f"smallest cell is {min_ratio:.3f} × the mean cell area, below the "
+                        f"guaranteed {MIN_CELL_AREA_RATIO}")
+    return {
+        "target_area_fraction": float(target),
+        "achieved_area_fraction": achieved,
+        "classes": classes,
+        "n_cells": int(n_cells),
+        "n_facets": int(n_facets),
+        "n_aggregates": int(len(placement.center_cell)) if placement is not None else 0,
+        "min_cell_area_ratio": min_ratio,
+        "mean_cell_size_mm": float(math.sqrt(mean_area)),
+        "target_cell_size_mm": float(geometry.mean_cell_size_mm),
+        "warnings": warnings,
+    }

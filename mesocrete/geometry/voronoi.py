@@ -1,0 +1,130 @@
+"""Bounded Voronoi tessellation of the rectangle [0, W] × [0, H] (paper §2.1 steps 3–5).
+
+The paper closes the boundary cells with a dense row of regular points around the
+specimen (its step 4). Mirroring the nuclei across the four edges gives the same straight
+boundary exactly, without the tiny boundary cells that would shrink the stable time step
+(DESIGN §3.2): the bisector of a nucleus and its own mirror image is the edge itself, and
+the mirror image of another nucleus is never closer than that nucleus to any point of the
+specimen, so the cells of the original nuclei are exactly the Voronoi cells clipped to
+the rectangle.
+
+Only nuclei within MIRROR_BAND·r of an edge are mirrored: a cell can only reach an edge
+if its nucleus is within the largest empty circle of the sample (< 2r for a Bridson
+sample, plus the r/2 edge margin), so 4r is ample; `bounded_voronoi` checks that every
+kept cell is closed and inside the rectangle and raises otherwise.
+
+Floating-point clean-up:
+- vertices within SNAP_TOLERANCE·max(W, H) of an edge are put exactly on it, so boundary
+  edges lie on x = 0, x = W, y = 0, y = H with `==`;
+- vertices closer than MERGE_TOLERANCE·r are merged into one (Voronoi vertices of four
+  nearly co-circular nuclei, and every vertex on an edge — a nucleus, its neighbour and
+  their two mirror images are always co-circular); the zero-length facets between them
+  disappear with them.
+"""
+
+from __future__ import annotations
+
+from itertools import chain
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import Voronoi, cKDTree
+
+#: Nuclei closer than this many spacings r to an edge are mirrored across it.
+MIRROR_BAND = 4.0
+
+#: Vertices closer than this × max(W, H) to an edge line are snapped onto it (-).
+SNAP_TOLERANCE = 1e-9
+
+#: Vertices closer than this × r to each other are merged (-); facets shorter than this
+#: vanish. 1e-6 r is far above Qhull's round-off and far below any physical length.
+MERGE_TOLERANCE = 1e-6
+
+
+def mirror_points(nuclei: np.ndarray, width: float, height: float, band: float) -> np.ndarray:
+    """Mirror images of the nuclei within `band` (mm) of each edge, (n_mirrors, 2) mm."""
+    x, y = nuclei[:, 0], nuclei[:, 1]
+    images = []
+    near = x < band                      # left edge x = 0
+    images.append(np.column_stack([-x[near], y[near]]))
+    near = width - x < band              # right edge x = W
+    images.append(np.column_stack([2.0 * width - x[near], y[near]]))
+    near = y < band                      # bottom edge y = 0
+    images.append(np.column_stack([x[near], -y[near]]))
+    near = height - y < band             # top edge y = H
+    images.append(np.column_stack([x[near], 2.0 * height - y[near]]))
+    return np.concatenate(images)
+
+
+def bounded_voronoi(nuclei: np.ndarray, width: float, height: float, spacing: float
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Voronoi cells of `nuclei` clipped to [0, width] × [0, height].
+
+    nuclei: (n_cells, 2) float64, mm, strictly inside the rectangle.
+    spacing: minimum nucleus spacing r (mm), sets the mirror band and merge tolerance.
+
+    Returns (vertices (n_vertices, 2) float64 mm, cell_vertex_offsets (n_cells + 1,)
+    int64, cell_vertices (n_refs,) int64) with every polygon counter-clockwise, convex,
+    free of repeated vertices, and sharing vertex indices with its neighbours.
+    """
+    n_cells = len(nuclei)
+    mirrors = mirror_points(nuclei, width, height, MIRROR_BAND * spacing)
+    diagram = Voronoi(np.concatenate([nuclei, mirrors]))
+
+    regions = [diagram.regions[k] for k in diagram.point_region[:n_cells]]
+    lengths = np.fromiter((len(r) for r in regions), dtype=np.int64, count=n_cells)
+    refs = np.fromiter(chain.from_iterable(regions), dtype=np.int64, count=int(lengths.sum()))
+    if (lengths < 3).any() or (refs < 0).any():
+        raise RuntimeError("bounded Voronoi: a cell is open (the mirror band is too narrow)")
+    cell_of_ref = np.repeat(np.arange(n_cells, dtype=np.int64), lengths)
+
+    used, refs = np.unique(refs, return_inverse=True)
+    vertices = diagram.vertices[used]
+
+    size = max(width, height)
+    snap = SNAP_TOLERANCE * size
+    outside = ((vertices[:, 0] < -snap) | (vertices[:, 0] > width + snap)
+               | (vertices[:, 1] < -snap) | (vertices[:, 1] > height + snap))
+    if outside.any():
+        raise RuntimeError(
+            f"bounded Voronoi: {int(outside.sum())} cell vertices lie outside the specimen "
+            "(the mirror band is too narrow)")
+
+    # Merge near-coincident vertices: clusters of the "closer than tolerance" graph.
+    pairs = cKDTree(vertices).query_pairs(MERGE_TOLERANCE * spacing, output_type="ndarray")
+    if len(pairs):
+        n_vertices = len(vertices)
+        graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])),
+                           shape=(n_vertices, n_vertices))
+        n_merged, label = connected_components(graph, directed=False)
+        counts = np.bincount(label, minlength=n_merged).astype(np.float64)
+        merged = np.column_stack([
+            np.bincount(label, weights=vertices[:, 0], minlength=n_merged) / counts,
+            np.bincount(label, weights=vertices[:, 1], minlength=n_merged) / counts,
+        ])
+        vertices, refs = merged, label[refs]
+
+    # Snap onto the edge lines (after merging, so a merged vertex stays on its edge).
+    vertices = vertices.copy()
+    for column, (low, high) in enumerate(((0.0, width), (0.0, height))):
+        values = vertices[:, column]
+        values[np.abs(values - low) <= snap] = low
+        values[np.abs(values - high) <= snap] = high
+
+    # Counter-clockwise order by angle about the nucleus (inside its convex cell); merged
+    # duplicates share an angle, end up adjacent and are dropped.
+    relative = vertices[refs] - nuclei[cell_of_ref]
+    angle = np.arctan2(relative[:, 1], relative[:, 0])
+    order = np.lexsort((angle, cell_of_ref))
+    refs, cell_of_ref = refs[order], cell_of_ref[order]
+    keep = np.ones(len(refs), dtype=bool)
+    keep[1:] = (refs[1:] != refs[:-1]) | (cell_of_ref[1:] != cell_of_ref[:-1])
+    refs, cell_of_ref = refs[keep], cell_of_ref[keep]
+
+    counts = np.bincount(cell_of_ref, minlength=n_cells)
+    if (counts < 3).any():
+        raise RuntimeError("bounded Voronoi: a cell collapsed while merging vertices")
+    offsets = np.zeros(n_cells + 1, dtype=np.int64)
+    np.cumsum(counts, out=offsets[1:])
+    return vertices, offsets, refs.astype(np.int64)
