@@ -48,6 +48,13 @@ def plates(mesh: Mesh) -> list[dict]:
     ]
 
 
+def _edge_points(vertex_indices: np.ndarray, endpoints: np.ndarray) -> dict:
+    """Edge end points as vertex indices, or as coordinates for a mesh built without them."""
+    if len(vertex_indices) == len(endpoints):
+        return {"vertex_indices": vertex_indices.ravel().tolist()}
+    return {"endpoints": _round(endpoints.ravel())}
+
+
 def _common(mesh: Mesh) -> dict:
     return {
         "width": mesh.width,
@@ -120,13 +127,13 @@ def mesh_to_compact_dict(mesh: Mesh) -> dict:
             "cells": mesh.facet_cells.ravel().tolist(),
             "kind": mesh.facet_kind.tolist(),
             "kind_names": list(FACET_KIND_NAMES),
-            "vertex_indices": mesh.facet_vertices.ravel().tolist(),
+            **_edge_points(mesh.facet_vertices, mesh.facet_endpoints),
         },
         "boundary": {
             "cell": mesh.boundary_cell.tolist(),
             "side": mesh.boundary_side.tolist(),
             "side_names": list(SIDE_NAMES),
-            "vertex_indices": mesh.boundary_vertices.ravel().tolist(),
+            **_edge_points(mesh.boundary_vertices, mesh.boundary_endpoints),
         },
         "aggregates": {
             "diameter": mesh.aggregate_diameter.tolist(),

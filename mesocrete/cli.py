@@ -1,0 +1,199 @@
+"""The `mesocrete` command: the science core without a server (DESIGN §6).
+
+    mesocrete presets
+    mesocrete mesh (SPEC.json | --preset NAME) [--seed N] [--cell-size MM] --out mesh.json
+    mesocrete run  ...   (added by the solver's CLI; see `_add_run_command`)
+
+Exit codes: 0 success, 1 the computation failed, 2 bad input (unreadable or invalid
+spec, unknown preset: a field-level message, never a traceback).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from pydantic import ValidationError
+
+from .presets import PAPER_SPECIMENS, preset
+from .spec import SpecimenSpec
+
+EXIT_FAILED = 1
+EXIT_BAD_INPUT = 2
+
+
+class InputError(Exception):
+    """Bad user input; the message is printed as is and the exit code is 2."""
+
+
+def describe_validation_error(error: ValidationError) -> str:
+    """One line per invalid field: `geometry.width_mm: Input should be greater than 0`."""
+    lines = []
+    for item in error.errors():
+        location = ".".join(str(part) for part in item["loc"]) or "(spec)"
+        message = item["msg"].removeprefix("Value error, ")
+        if item["type"] not in ("missing", "extra_forbidden") and "input" in item \
+                and not isinstance(item["input"], (dict, list)):
+            message += f" (got {item['input']!r})"
+        lines.append(f"  {location}: {message}")
+    return "\n".join(lines)
+
+
+def spec_from_arguments(arguments: argparse.Namespace) -> SpecimenSpec:
+    """The SpecimenSpec named by `spec` (a JSON file) or `--preset`, with the --seed and
+    --cell-size overrides applied before validation. Raises InputError."""
+    if (arguments.spec is None) == (arguments.preset is None):
+        raise InputError("give either a SPEC.json file or --preset NAME")
+    if arguments.preset is not None:
+        try:
+            data = preset(arguments.preset).model_dump(mode="json")
+        except KeyError as error:
+            raise InputError(str(error.args[0])) from None
+        source = f"preset {arguments.preset.upper()}"
+    else:
+        path = Path(arguments.spec)
+        try:
+            data = json.loads(path.read_text())
+        except OSError as error:
+            raise InputError(f"cannot read {path}: {error.strerror}") from None
+        except (json.JSONDecodeError, UnicodeDecodeError) as error:
+            raise InputError(f"{path} is not valid JSON: {error}") from None
+        if not isinstance(data, dict):
+            raise InputError(f"{path}: a specimen spec is a JSON object, not {type(data).__name__}")
+        source = str(path)
+
+    geometry = data.setdefault("geometry", {})
+    if not isinstance(geometry, dict):
+        geometry = data["geometry"] = {}
+    if getattr(arguments, "seed", None) is not None:
+        geometry["seed"] = arguments.seed
+    if getattr(arguments, "cell_size", None) is not None:
+        geometry["cell_size_mm"] = arguments.cell_size
+        geometry["n_cells"] = None
+    try:
+        return SpecimenSpec.model_validate(data)
+    except ValidationError as error:
+        raise InputError(f"invalid specimen spec ({source}):\n"
+                         f"{describe_validation_error(error)}") from None
+
+
+def add_spec_arguments(parser: argparse.ArgumentParser) -> None:
+    """SPEC.json | --preset NAME, --seed, --cell-size (shared by `mesh` and `run`)."""
+    parser.add_argument("spec", nargs="?", metavar="SPEC.json", help="specimen spec (JSON)")
+    parser.add_argument("--preset", metavar="NAME",
+                        help=f"paper specimen instead of a file: {', '.join(PAPER_SPECIMENS)}")
+    parser.add_argument("--seed", type=int, metavar="N", help="override geometry.seed")
+    parser.add_argument("--cell-size", type=float, metavar="MM",
+                        help="override geometry.cell_size_mm (mean cell size, mm)")
+
+
+# --- presets ------------------------------------------------------------------------------
+
+def _presets(arguments: argparse.Namespace) -> int:
+    rows = [("name", "width mm", "height mm", "H/D", "cells (2 mm)", "paper use")]
+    for name, (width, height, use) in PAPER_SPECIMENS.items():
+        spec = preset(name)
+        rows.append((name, f"{width:g}", f"{height:g}", f"{height / width:g}",
+                     str(spec.geometry.estimated_cells), use))
+    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]) - 1)]
+    for row in rows:
+        print("  ".join(cell.ljust(w) for cell, w in zip(row, widths)) + "  " + row[-1])
+    print("\nAll: f_t 3.48 MPa, E 21876 MPa, ν 0.18, aggregates 6–20 mm (JSCE), "
+          "area fraction 0.38.")
+    return 0
+
+
+def _add_presets_command(subcommands) -> None:
+    parser = subcommands.add_parser("presets", help="list the paper specimens C1–C5")
+    parser.set_defaults(handler=_presets)
+
+
+# --- mesh ---------------------------------------------------------------------------------
+
+def print_mesh_report(spec: SpecimenSpec, stats: dict, file=sys.stdout) -> None:
+    """Achieved geometry beside the target: counts, area fraction, classes, warnings."""
+    g = spec.geometry
+    label = spec.name or "specimen"
+    print(f"{label}: {g.width_mm:g} × {g.height_mm:g} mm, seed {g.seed}: "
+          f"{stats['n_cells']} cells (mean size {stats['mean_cell_size_mm']:.3f} mm, "
+          f"target {stats['target_cell_size_mm']:g}), {stats['n_facets']} facets, "
+          f"{stats['n_aggregates']} aggregates", file=file)
+    print(f"aggregate area fraction: {stats['achieved_area_fraction']:.3f} "
+          f"(target {stats['target_area_fraction']:g})", file=file)
+    if stats["classes"]:
+        print("  diameter mm  percent  planned  placed", file=file)
+        for c in stats["classes"]:
+            print(f"  {c['diameter_mm']:>11g}  {c['percent']:>7g}  {c['planned']:>7d}  "
+                  f"{c['placed']:>6d}", file=file)
+    print(f"smallest cell: {stats['min_cell_area_ratio']:.3f} × the mean cell area", file=file)
+    for warning in stats["warnings"]:
+        print(f"warning: {warning}", file=file)
+
+
+def _mesh(arguments: argparse.Namespace) -> int:
+    # Imported here so that `mesocrete presets` and `--help` do not load numba.
+    from .geometry import build_mesh
+    from .io import write_mesh_json
+
+    spec = spec_from_arguments(arguments)
+    mesh = build_mesh(spec)
+    print_mesh_report(spec, mesh.stats)
+    path = write_mesh_json(mesh, arguments.out, compact=arguments.compact)
+    print(f"wrote {path}")
+    return 0
+
+
+def _add_mesh_command(subcommands) -> None:
+    parser = subcommands.add_parser(
+        "mesh", help="build the Voronoi mesh with aggregates and write it as JSON")
+    add_spec_arguments(parser)
+    parser.add_argument("--out", required=True, metavar="mesh.json", help="output file")
+    parser.add_argument("--compact", action="store_true",
+                        help="flat-array layout (smaller; for large meshes)")
+    parser.set_defaults(handler=_mesh)
+
+
+# --- run ----------------------------------------------------------------------------------
+
+def _add_run_command(subcommands) -> None:
+    """Place for `mesocrete run SPEC.json|--preset NAME --out DIR` (DESIGN §6), added by
+    the solver's engineer: register a parser here with add_spec_arguments(parser) and
+    set_defaults(handler=...); spec_from_arguments and InputError give the same input
+    handling as `mesh`."""
+
+
+# --- entry point --------------------------------------------------------------------------
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="mesocrete",
+        description="2D mesoscale concrete in uniaxial compression (Voronoi RBSM).")
+    from . import __version__
+    parser.add_argument("--version", action="version", version=f"mesocrete {__version__}")
+    subcommands = parser.add_subparsers(dest="command", metavar="COMMAND")
+    _add_presets_command(subcommands)
+    _add_mesh_command(subcommands)
+    _add_run_command(subcommands)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    arguments = parser.parse_args(argv)
+    if getattr(arguments, "handler", None) is None:
+        parser.print_help()
+        return EXIT_BAD_INPUT
+    try:
+        return arguments.handler(arguments)
+    except InputError as error:
+        print(f"mesocrete {arguments.command}: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except RuntimeError as error:
+        print(f"mesocrete {arguments.command}: failed: {error}", file=sys.stderr)
+        return EXIT_FAILED
+
+
+if __name__ == "__main__":
+    sys.exit(main())
