@@ -216,6 +216,14 @@ class Solver(_Model):
         description="Quasi-static mass scaling: every body gets the mass that makes the "
                     "common time step stable, so small cells do not slow the run. "
                     "Off: real masses from density.")
+    plate_step_fraction: float = Field(
+        0.05, gt=0, le=1.0,
+        description="Largest top-plate movement per step as a fraction of a typical "
+                    "spring's cracking deformation (f_t·(h1+h2)/E) (-): how slowly each "
+                    "load increment is applied, so that loading stays quasi-static.")
+    check_every: int = Field(
+        20, ge=1, le=10_000,
+        description="Steps between convergence, NaN and energy checks.")
     skip_balanced: bool = Field(
         False,
         description="Skip bodies already in balance (paper §4 step 7).")

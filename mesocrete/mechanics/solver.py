@@ -1,0 +1,322 @@
+"""Explicit dynamic relaxation under displacement control (paper §4).
+
+The loop, in Python because it decides, logs and records (the kernels do the arithmetic):
+  for each load increment
+    ramp the top plate down by Δu over enough steps that the loading stays quasi-static,
+    relax until the out-of-balance forces and moments fall below the criterion,
+    record a curve point (stress, strain, energies), maybe a frame, adapt the increment,
+    stop as soon as what the spec asks for ('modulus', 'peak', 'full') is known.
+
+Raises SolverError (with a specific cause) on NaN/Inf, on growth of the kinetic energy
+beyond the work put in (the signature of an unstable time step), or on a time step
+above the stable limit — never returns such a result.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from ..geometry.mesh import SIDE_LEFT, SIDE_RIGHT, Mesh
+from ..spec import SpecimenSpec
+from . import kernels
+from .laws import LAW_SOFTENING
+from .network import Network
+from .result import CURVE_COLUMNS, Frame
+from .stiffness import TimeStep, UnstableTimeStepError, stable_time_step
+
+#: Kinetic energy may never exceed this multiple of the work put in (energy balance says
+#: it is at most 1×); beyond it the integration is unstable.
+ENERGY_LIMIT_FACTOR = 2.0
+#: Post-peak, 'peak' runs stop once the stress has fallen below this fraction of the peak.
+PEAK_CONFIRM_FRACTION = 0.9
+#: 'modulus' runs stop after this many elastic increments.
+MODULUS_INCREMENTS = 6
+
+
+class SolverError(RuntimeError):
+    """The run cannot give a trustworthy result; the message says why."""
+
+
+ProgressCallback = Callable[[dict], None]
+FrameCallback = Callable[[Frame], None]
+
+
+@dataclass
+class SolverState:
+    """All mutable arrays of a run (struct of arrays, allocated once)."""
+
+    displacement: np.ndarray
+    velocity: np.ndarray
+    body_force: np.ndarray
+    opening: np.ndarray
+    plastic_n: np.ndarray
+    plastic_s: np.ndarray
+    failed: np.ndarray
+    force_n: np.ndarray
+    force_s: np.ndarray
+    delta_n: np.ndarray
+    delta_s: np.ndarray
+    force_xy: np.ndarray
+    spring_work: np.ndarray
+    residual_sq: np.ndarray
+    damping_work: np.ndarray
+    kinetic: np.ndarray
+    external_work: np.ndarray = field(default_factory=lambda: np.zeros(1))
+
+    @classmethod
+    def zeros(cls, network: Network) -> "SolverState":
+        nb, ns = network.n_bodies, network.n_springs
+        return cls(
+            displacement=np.zeros((nb, 3)), velocity=np.zeros((nb, 3)),
+            body_force=np.zeros((nb, 3)), opening=np.zeros(ns), plastic_n=np.zeros(ns),
+            plastic_s=np.zeros(ns), failed=np.zeros(ns, np.int8), force_n=np.zeros(ns),
+            force_s=np.zeros(ns), delta_n=np.zeros(ns), delta_s=np.zeros(ns),
+            force_xy=np.zeros((ns, 2)), spring_work=np.zeros(ns),
+            residual_sq=np.zeros(nb), damping_work=np.zeros(nb), kinetic=np.zeros(nb))
+
+    # --- energies (N·mm) ----------------------------------------------------------------
+    def stored_energy(self) -> float:
+        return float(np.sum(0.5 * self.force_n * (self.delta_n - self.plastic_n)
+                            + 0.5 * self.force_s * (self.delta_s - self.plastic_s)))
+
+    def energies(self) -> dict[str, float]:
+        stored = self.stored_energy()
+        work = float(np.sum(self.spring_work))
+        return {
+            "external_work": float(self.external_work[0]),
+            "elastic_energy": stored,
+            "dissipated_energy": work - stored,
+            "kinetic_energy": float(np.sum(self.kinetic)),
+            "damping_energy": float(np.sum(self.damping_work)),
+        }
+
+
+def relax(network: Network, state: SolverState, timestep: TimeStep, *, max_steps: int,
+          ramp_steps: int = 0, plate_step: float = 0.0, tolerance: float,
+          check_every: int, damping: float,
+          energy_limit_factor: float = ENERGY_LIMIT_FACTOR) -> tuple[int, int, float]:
+    """One call of the relaxation kernel; returns (steps, status, residual ratio)."""
+    n = network
+    s = state
+    return kernels.relax(
+        max_steps, ramp_steps, plate_step, n.top_plate, tolerance, check_every,
+        energy_limit_factor,
+        n.body_a, n.body_b, n.lever_a, n.lever_b, n.normal, n.kn, n.ks, n.law,
+        n.tensile_force, n.yield_deformation, n.cohesion, n.tan_friction, n.tan_residual,
+        n.crack_width_max, n.body_spring_offsets, n.body_spring_index, n.body_spring_is_b,
+        n.free, timestep.mass, n.lever, damping, timestep.dt,
+        s.displacement, s.velocity, s.body_force, s.opening, s.plastic_n, s.plastic_s,
+        s.failed, s.force_n, s.force_s, s.delta_n, s.delta_s, s.force_xy, s.spring_work,
+        s.residual_sq, s.damping_work, s.kinetic, s.external_work)
+
+
+def check_status(status: int, steps: int, timestep: TimeStep) -> None:
+    if status == kernels.STATUS_NOT_FINITE:
+        raise SolverError(
+            f"non-finite forces or velocities after {steps} steps (time step {timestep.dt:.4g}, "
+            f"stable limit {timestep.stable_limit:.4g}): the run is numerically unstable")
+    if status == kernels.STATUS_ENERGY_GROWTH:
+        raise SolverError(
+            f"kinetic energy grew beyond {ENERGY_LIMIT_FACTOR:g}× the work put in after "
+            f"{steps} steps: the time step ({timestep.dt:.4g}) is above the stable limit "
+            f"of this network (computed bound {timestep.stable_limit:.4g})")
+
+
+def crack_width_per_facet(network: Network, state: SolverState, n_facets: int) -> np.ndarray:
+    """Inelastic opening (mm) of each facet: max over its integration points of δ − F/kn."""
+    on_facet = network.facet >= 0
+    elastic = state.delta_n - state.plastic_n
+    width = np.where(on_facet & (network.law == LAW_SOFTENING) & (elastic > 0),
+                     elastic - state.force_n / network.kn, 0.0)
+    width = np.maximum(width, 0.0)
+    out = np.zeros(n_facets)
+    np.maximum.at(out, network.facet[on_facet], width[on_facet])
+    return out.astype(np.float32)
+
+
+def _lateral_cells(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
+    """Cells on the left and right edges in the middle third of the height."""
+    mid = (mesh.boundary_endpoints[:, :, 1].mean(axis=1) - mesh.height / 2)
+    middle = np.abs(mid) <= mesh.height / 6
+    left = np.unique(mesh.boundary_cell[(mesh.boundary_side == SIDE_LEFT) & middle])
+    right = np.unique(mesh.boundary_cell[(mesh.boundary_side == SIDE_RIGHT) & middle])
+    return left, right
+
+
+@dataclass
+class _FrameKeeper:
+    """Frames at evenly spaced strains with bounded memory: when twice the wanted number
+    are held, the spacing doubles and every other frame goes. The peak frame is kept
+    apart and replaced while the stress still rises."""
+
+    wanted: int
+    spacing: float
+    frames: list[Frame] = field(default_factory=list)
+    peak: Frame | None = None
+    next_strain: float = 0.0
+
+    def due(self, strain: float) -> bool:
+        return self.wanted > 0 and strain >= self.next_strain
+
+    def add(self, frame: Frame) -> None:
+        self.frames.append(frame)
+        self.next_strain = frame.strain + self.spacing
+        if len(self.frames) > 2 * self.wanted:
+            self.frames = self.frames[::2]
+            self.spacing *= 2
+            self.next_strain = self.frames[-1].strain + self.spacing
+
+    def final(self) -> list[Frame]:
+        frames = list(self.frames)
+        if self.peak is not None and all(f.strain != self.peak.strain for f in frames):
+            frames.append(self.peak)
+        frames.sort(key=lambda f: f.strain)
+        for index, frame in enumerate(frames):
+            frame.index = index
+        return frames
+
+
+@dataclass
+class SolveOutput:
+    curve: dict[str, np.ndarray]
+    frames: list[Frame]
+    steps: int
+    spring_updates: int
+    loop_time_s: float
+    timestep: TimeStep
+    unconverged_increments: int
+    warnings: list[str]
+
+
+def solve(mesh: Mesh, network: Network, spec: SpecimenSpec, *,
+          on_progress: ProgressCallback | None = None,
+          on_frame: FrameCallback | None = None) -> SolveOutput:
+    """Load the specimen in displacement control until the spec's question is answered."""
+    try:
+        timestep = stable_time_step(network, spec)
+    except UnstableTimeStepError as error:
+        raise SolverError(str(error)) from None
+    solver, loading, materials = spec.solver, spec.loading, spec.materials
+    state = SolverState.zeros(network)
+    height, area = mesh.height, mesh.width * mesh.thickness
+    left, right = _lateral_cells(mesh)
+
+    # Per-step plate movement: a small fraction of a typical spring's cracking deformation.
+    softening = network.law == LAW_SOFTENING
+    cracking = (network.tensile_force[softening] / network.kn[softening]
+                if softening.any() else
+                np.array([materials.mortar.tensile_strength_mpa
+                          / materials.mortar.elastic_modulus_mpa * 2 * mesh.height]))
+    plate_step_max = solver.plate_step_fraction * float(np.median(cracking))
+
+    increment = loading.strain_increment
+    strain = 0.0
+    rows: list[dict] = []
+    keeper = _FrameKeeper(wanted=loading.n_frames,
+                          spacing=max(loading.max_strain / max(loading.n_frames, 1) / 8,
+                                      loading.strain_increment))
+    peak_stress, peak_index = 0.0, -1
+    total_steps = 0
+    unconverged = 0
+    warnings: list[str] = []
+    cracked_before = 0
+    started = time.perf_counter()
+
+    while True:
+        step_displacement = increment * height
+        ramp_steps = max(1, math.ceil(step_displacement / plate_step_max))
+        plate_step = step_displacement / ramp_steps
+        steps, status, ratio = relax(
+            network, state, timestep, max_steps=ramp_steps + solver.max_iterations,
+            ramp_steps=ramp_steps, plate_step=plate_step, tolerance=solver.tolerance,
+            check_every=solver.check_every, damping=solver.damping)
+        total_steps += steps
+        check_status(status, total_steps, timestep)
+        if status == kernels.STATUS_MAX_ITERATIONS:
+            unconverged += 1
+        strain = -state.displacement[network.top_plate, 1] / height
+        stress = state.body_force[network.top_plate, 1] / area
+        cracked = int(np.count_nonzero(state.failed))
+        lateral = 0.0
+        if len(left) and len(right):
+            lateral = float(state.displacement[right, 0].mean()
+                            - state.displacement[left, 0].mean()) / mesh.width
+        row = {"strain": strain, "stress_mpa": stress, "lateral_strain": lateral,
+               **state.energies(), "n_cracked": cracked, "iterations": steps}
+        rows.append(row)
+
+        is_peak = stress > peak_stress
+        if is_peak:
+            peak_stress, peak_index = stress, len(rows) - 1
+        frame = None
+        if keeper.due(strain) or (is_peak and keeper.wanted > 0):
+            frame = Frame(index=-1, strain=strain, stress_mpa=stress,
+                          crack_width=crack_width_per_facet(network, state, mesh.n_facets),
+                          displacement=state.displacement[: network.n_cells].astype(np.float32))
+            if keeper.due(strain):
+                keeper.add(frame)
+            if is_peak:
+                keeper.peak = Frame(**{**frame.__dict__, "is_peak": True})
+            if on_frame is not None:
+                on_frame(frame)
+
+        # ---- stop as soon as the question is answered -------------------------------
+        post_peak = peak_index >= 0 and stress < peak_stress * 0.999 and peak_index < len(rows) - 1
+        done = False
+        if loading.deliver == "modulus":
+            done = len(rows) >= MODULUS_INCREMENTS
+        elif loading.deliver == "peak":
+            done = post_peak and stress < PEAK_CONFIRM_FRACTION * peak_stress
+        else:
+            done = post_peak and stress < loading.stop_stress_fraction * peak_stress
+        if strain >= loading.max_strain and not done:
+            done = True
+            if loading.deliver != "modulus" and not post_peak:
+                warnings.append(f"reached max_strain {loading.max_strain:g} before the peak")
+        elapsed = time.perf_counter() - started
+        if on_progress is not None:
+            fraction = _progress_fraction(loading, strain, stress, peak_stress, post_peak, len(rows))
+            on_progress({"fraction": 1.0 if done else fraction, "strain": strain,
+                         "stress_mpa": stress, "elapsed_s": elapsed,
+                         "eta_s": 0.0 if done else elapsed * (1 - fraction) / max(fraction, 1e-3),
+                         "stage": "done" if done else ("post-peak" if post_peak else "loading"),
+                         "steps": total_steps, "n_cracked": cracked})
+        if done:
+            break
+
+        # ---- adapt the increment: small where springs are cracking ------------------
+        new_cracks = cracked - cracked_before
+        cracked_before = cracked
+        n_soft = max(int(softening.sum()), 1)
+        if post_peak or new_cracks > 0.002 * n_soft:
+            increment = max(increment * 0.5, loading.min_strain_increment)
+        elif new_cracks == 0:
+            increment = min(increment * 1.5, loading.strain_increment)
+
+    loop_time = time.perf_counter() - started
+    curve = {name: np.array([r[name] for r in rows],
+                            dtype=np.int64 if name in ("n_cracked", "iterations") else np.float64)
+             for name in CURVE_COLUMNS}
+    if unconverged:
+        warnings.append(f"{unconverged} of {len(rows)} increments reached max_iterations "
+                        "before the out-of-balance criterion")
+    return SolveOutput(curve=curve, frames=keeper.final(), steps=total_steps,
+                       spring_updates=total_steps * network.n_springs, loop_time_s=loop_time,
+                       timestep=timestep, unconverged_increments=unconverged,
+                       warnings=warnings)
+
+
+def _progress_fraction(loading, strain, stress, peak_stress, post_peak, n_rows) -> float:
+    if loading.deliver == "modulus":
+        return min(n_rows / MODULUS_INCREMENTS, 1.0)
+    by_strain = strain / loading.max_strain
+    if not post_peak:
+        return max(by_strain, 0.5 * min(strain / 0.0025, 0.95))
+    end = PEAK_CONFIRM_FRACTION if loading.deliver == "peak" else loading.stop_stress_fraction
+    drop = (peak_stress - stress) / max(peak_stress * (1 - end), 1e-12)
+    return max(by_strain, 0.5 + 0.5 * min(max(drop, 0.0), 0.99))

@@ -1,0 +1,118 @@
+"""The network's linear (uncracked) stiffness matrix and the stable time step.
+
+The explicit solver never needs the matrix to run; it is assembled here for two jobs:
+  * the stable time step: Gershgorin's bound on the largest eigenvalue of M⁻¹K gives a
+    rigorous (conservative) limit dt ≤ 2/ω_max for central differences;
+  * verification: `scipy.sparse.linalg.spsolve` on the same network gives the exact
+    elastic answer the explicit solver must reproduce (tests/mechanics).
+
+DOF ordering: 3·body + (0: u, 1: v, 2: θ).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..spec import SpecimenSpec
+from .network import Network
+
+
+def _body_operator(lever: np.ndarray) -> np.ndarray:
+    """(n, 2, 3): maps (u, v, θ) of a body to the displacement of a point at `lever`."""
+    n = len(lever)
+    operator = np.zeros((n, 2, 3))
+    operator[:, 0, 0] = 1.0
+    operator[:, 1, 1] = 1.0
+    operator[:, 0, 2] = -lever[:, 1]
+    operator[:, 1, 2] = lever[:, 0]
+    return operator
+
+
+def assemble_stiffness(network: Network) -> sp.csr_matrix:
+    """Global stiffness (3·n_bodies square, CSR) of all springs in their elastic state.
+
+    Plate contacts are included with their compressive stiffness (valid while in contact).
+    """
+    n = network.normal
+    t = np.column_stack([-n[:, 1], n[:, 0]])
+    local = (network.kn[:, None, None] * n[:, :, None] * n[:, None, :]
+             + network.ks[:, None, None] * t[:, :, None] * t[:, None, :])
+    op_a = _body_operator(network.lever_a)
+    op_b = _body_operator(network.lever_b)
+    # δ = B_b q_b − B_a q_a ;  K_xy = s_x s_y B_xᵀ K_l B_y with s_a = −1, s_b = +1
+    blocks = {
+        ("a", "a"): np.einsum("nki,nkl,nlj->nij", op_a, local, op_a),
+        ("b", "b"): np.einsum("nki,nkl,nlj->nij", op_b, local, op_b),
+        ("a", "b"): -np.einsum("nki,nkl,nlj->nij", op_a, local, op_b),
+    }
+    blocks[("b", "a")] = np.transpose(blocks[("a", "b")], (0, 2, 1))
+    body = {"a": network.body_a, "b": network.body_b}
+    rows, cols, vals = [], [], []
+    local_index = np.arange(3)
+    for (x, y), block in blocks.items():
+        r = 3 * body[x][:, None, None] + local_index[None, :, None]
+        c = 3 * body[y][:, None, None] + local_index[None, None, :]
+        rows.append(np.broadcast_to(r, block.shape).ravel())
+        cols.append(np.broadcast_to(c, block.shape).ravel())
+        vals.append(block.ravel())
+    size = 3 * network.n_bodies
+    return sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                         shape=(size, size)).tocsr()
+
+
+def free_dofs(network: Network) -> np.ndarray:
+    return (3 * np.flatnonzero(network.free)[:, None] + np.arange(3)).ravel()
+
+
+@dataclass(frozen=True)
+class TimeStep:
+    dt: float              # time step used (s, or pseudo-time with mass scaling)
+    stable_limit: float    # Gershgorin bound on the stable step for these masses
+    mass: np.ndarray       # (n_bodies, 3) per-DOF masses used by the integrator
+    mass_scaled: bool
+
+
+class UnstableTimeStepError(ValueError):
+    pass
+
+
+def stable_time_step(network: Network, spec: SpecimenSpec,
+                     stiffness: sp.csr_matrix | None = None) -> TimeStep:
+    """Masses and time step for central differences.
+
+    Stability of central differences needs dt < 2/ω_max; Gershgorin bounds ω_max² by
+    max_i (1+α)·R_i/m_i, where R_i is the DOF's row sum |K|·1 over the free DOFs and the
+    factor (1+α) covers local damping: in the highest mode the velocity changes sign every
+    step, and the damping force α|f| then pushes with the spring force instead of against
+    it (measured: without the factor the top modes grow into a limit cycle).
+
+    With mass scaling (quasi-static runs), every DOF gets m_i = (1+α)·R_i/4, so the
+    stable limit is 1 for all of them and tiny cells no longer dictate the step. Without
+    it, real masses from the density give dt_limit = min_i 2·sqrt(m_i/((1+α)R_i)). The
+    step is time_step_safety × the limit; a safety above 1 is refused (the bound is
+    rigorous, so beyond it stability is not guaranteed).
+    """
+    if stiffness is None:
+        stiffness = assemble_stiffness(network)
+    dofs = free_dofs(network)
+    row_sum = np.asarray(abs(stiffness[dofs][:, dofs]).sum(axis=1)).ravel()
+    row_sum = np.maximum(row_sum, np.finfo(float).tiny) * (1.0 + spec.solver.damping)
+    mass = np.full((network.n_bodies, 3), np.inf)
+    if spec.solver.mass_scaling:
+        mass.reshape(-1)[dofs] = row_sum / 4.0
+        limit = 1.0
+    else:
+        real = network.real_mass.reshape(-1)[dofs]
+        mass.reshape(-1)[dofs] = real
+        limit = float(np.min(2.0 * np.sqrt(real / row_sum)))
+    safety = spec.solver.time_step_safety
+    if safety > 1.0:
+        raise UnstableTimeStepError(
+            f"time step {safety:g} × the stable limit ({limit:.4g}) requested: central "
+            "differences are only guaranteed stable up to the limit; use "
+            "solver.time_step_safety ≤ 1")
+    return TimeStep(dt=safety * limit, stable_limit=limit, mass=mass,
+                    mass_scaled=spec.solver.mass_scaling)

@@ -1,0 +1,86 @@
+"""simulate(spec): the whole run — geometry, network, solver, summary.
+
+The one entry point the CLI and the worker call. Talks to the world only through the
+on_progress / on_frame callbacks (STYLE principle 6).
+"""
+
+from __future__ import annotations
+
+import time
+
+from . import __version__, analysis
+from .geometry import build_mesh
+from .mechanics.network import build_network
+from .mechanics.result import SimulationResult
+from .mechanics.solver import FrameCallback, ProgressCallback, SolverError, solve
+from .spec import SpecimenSpec
+
+__all__ = ["simulate", "warm_up", "SolverError"]
+
+
+def simulate(spec: SpecimenSpec, *, on_progress: ProgressCallback | None = None,
+             on_frame: FrameCallback | None = None) -> SimulationResult:
+    started = time.perf_counter()
+    if on_progress is not None:
+        on_progress({"fraction": 0.0, "strain": 0.0, "stress_mpa": 0.0, "elapsed_s": 0.0,
+                     "eta_s": None, "stage": "mesh"})
+    mesh = build_mesh(spec)
+    network = build_network(mesh, spec)
+    mesh_time = time.perf_counter() - started
+    output = solve(mesh, network, spec, on_progress=on_progress, on_frame=on_frame)
+    wall = time.perf_counter() - started
+    curve = output.curve
+    peak_stress, strain_at_peak, _ = analysis.peak(curve)
+    summary = {
+        "peak_stress_mpa": peak_stress,
+        "strain_at_peak": strain_at_peak,
+        "initial_modulus_mpa": analysis.initial_modulus(curve),
+        "poisson_ratio": analysis.poisson_ratio(curve),
+        "final_strain": float(curve["strain"][-1]),
+        "final_stress_mpa": float(curve["stress_mpa"][-1]),
+        "n_cells": mesh.n_cells,
+        "n_facets": mesh.n_facets,
+        "n_springs": network.n_springs,
+        "n_aggregates": mesh.n_aggregates,
+        "aggregate_area_fraction": mesh.stats.get("achieved_area_fraction", 0.0),
+        "target_aggregate_area_fraction": mesh.stats.get("target_area_fraction", 0.0),
+        "n_increments": int(len(curve["strain"])),
+        "steps": output.steps,
+        "time_step": output.timestep.dt,
+        "stable_time_step": output.timestep.stable_limit,
+        "mass_scaled": output.timestep.mass_scaled,
+        "wall_time_s": wall,
+        "mesh_time_s": mesh_time,
+        "solve_time_s": output.loop_time_s,
+        "spring_updates_per_s": output.spring_updates / max(output.loop_time_s, 1e-9),
+        "energy_balance_error": analysis.energy_balance_error(curve),
+        "energy": {name: float(curve[name][-1]) for name in
+                   ("external_work", "elastic_energy", "dissipated_energy",
+                    "kinetic_energy", "damping_energy")},
+        "unconverged_increments": output.unconverged_increments,
+        "warnings": list(mesh.stats.get("warnings", [])) + output.warnings,
+        "deliver": spec.loading.deliver,
+        "seed": spec.geometry.seed,
+        "version": __version__,
+        "spec_hash": spec.spec_hash(),
+    }
+    return SimulationResult(spec=spec, mesh=mesh, curve=curve, frames=output.frames,
+                            summary=summary)
+
+
+#: A specimen small enough to run in well under a second once compiled.
+_WARM_UP_SPEC = {
+    "geometry": {"width_mm": 8.0, "height_mm": 8.0, "cell_size_mm": 2.0},
+    "aggregates": {"enabled": False},
+    "loading": {"deliver": "modulus", "n_frames": 1},
+}
+
+
+def warm_up() -> float:
+    """Compile (or load from the numba cache) every kernel; returns the seconds it took.
+
+    Call once per process (a worker at start-up) so that no job pays for compilation.
+    """
+    started = time.perf_counter()
+    simulate(SpecimenSpec.model_validate(_WARM_UP_SPEC))
+    return time.perf_counter() - started
