@@ -1,9 +1,10 @@
 """numba kernels of the explicit solver: pure functions of plain arrays, no I/O.
 
 One step (central differences with local non-viscous damping):
-  1. `spring_forces` (parallel over springs): relative displacement at each integration
-     point → force from the spring's law, history update, trapezoidal spring work.
-  2. `gather_and_integrate` (parallel over bodies): each body sums its springs in a fixed
+  1. `spring_forces` (parallel over edges, two integration points each): relative
+     displacement at each point → force from the spring's law, history update,
+     trapezoidal spring work; the edge's net force and its moments about both bodies.
+  2. `gather_and_integrate` (parallel over bodies): each body sums its edges in a fixed
      (CSR) order — so results are bitwise identical on any thread count — then damps,
      updates velocity and displacement, and writes its own energy and residual terms.
   3. `relax` (serial driver) moves the top plate, calls 1 and 2, accumulates the plate's
@@ -33,76 +34,97 @@ from .laws import (
 STATUS_CONVERGED, STATUS_MAX_ITERATIONS, STATUS_NOT_FINITE, STATUS_ENERGY_GROWTH = 0, 1, 2, 3
 
 
+@njit(cache=True, inline="always")
+def _point_force(dn, ds, kind, kn, ks, tensile_force, yield_deformation, cohesion,
+                 tan_friction, tan_residual, crack_width_max, opening, plastic_n,
+                 plastic_s, failed, p):
+    """Law dispatch for integration point p; updates its history in place."""
+    if kind == LAW_ELASTIC:
+        return kn * dn, ks * ds
+    if kind == LAW_CONTACT_BONDED:
+        return contact_normal(dn, kn), ks * ds
+    if kind == LAW_CONTACT_FRICTION:
+        fn = contact_normal(dn, kn)
+        fs, plastic_s[p] = friction_shear(ds, ks, fn, tan_friction, plastic_s[p])
+        return fn, fs
+    fn, opening[p], plastic_n[p], failed[p] = softening_normal(
+        dn, kn, tensile_force, yield_deformation, crack_width_max, opening[p],
+        plastic_n[p], failed[p])
+    ratio = 1.0
+    if opening[p] * kn > tensile_force:
+        ratio = tension_envelope(opening[p], kn, tensile_force, crack_width_max) / tensile_force
+    fs, plastic_s[p], failed[p] = mohr_coulomb_shear(
+        ds, ks, fn, cohesion, tan_friction, tan_residual, ratio, plastic_s[p], failed[p])
+    return fn, fs
+
+
 @njit(parallel=True, cache=True)
 def spring_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks, law,
                   tensile_force, yield_deformation, cohesion, tan_friction, tan_residual,
                   crack_width_max, opening, plastic_n, plastic_s, failed,
-                  force_n, force_s, delta_n, delta_s, force_xy, spring_work):
-    """Update every spring from the current body displacements (n_bodies, 3).
+                  force_n, force_s, delta_n, delta_s, edge_force, spring_work):
+    """Update every edge's two integration points from the body displacements (n_bodies, 3).
 
-    In/out per spring: history (opening, plastic_n, plastic_s, failed), forces
-    (force_n, force_s, force_xy (n, 2)), last deformation (delta_n, delta_s) and the
-    accumulated work done on the spring (spring_work).
+    Per point p = 2e + j (in/out): history (opening, plastic_n, plastic_s, failed), forces
+    (force_n, force_s), last deformation (delta_n, delta_s), accumulated work on the
+    spring (spring_work). Per edge (out): edge_force = (fx, fy) on body a (body b gets the
+    opposite), moment on a about its centroid, moment on b about its centroid.
     """
-    for i in prange(len(kn)):
-        a = body_a[i]
-        b = body_b[i]
-        # displacement of the integration point as carried by each rigid body
-        ax = displacement[a, 0] - displacement[a, 2] * lever_a[i, 1]
-        ay = displacement[a, 1] + displacement[a, 2] * lever_a[i, 0]
-        bx = displacement[b, 0] - displacement[b, 2] * lever_b[i, 1]
-        by = displacement[b, 1] + displacement[b, 2] * lever_b[i, 0]
-        nx = normal[i, 0]
-        ny = normal[i, 1]
-        dx = bx - ax
-        dy = by - ay
-        dn = dx * nx + dy * ny
-        ds = -dx * ny + dy * nx  # tangent t = (−ny, nx)
-        kind = law[i]
-        offset_before = plastic_n[i]
-        if kind == LAW_ELASTIC:
-            fn = kn[i] * dn
-            fs = ks[i] * ds
-        elif kind == LAW_CONTACT_BONDED:
-            fn = contact_normal(dn, kn[i])
-            fs = ks[i] * ds
-        elif kind == LAW_CONTACT_FRICTION:
-            fn = contact_normal(dn, kn[i])
-            fs, plastic_s[i] = friction_shear(ds, ks[i], fn, tan_friction[i], plastic_s[i])
-        else:
-            fn, opening[i], plastic_n[i], failed[i] = softening_normal(
-                dn, kn[i], tensile_force[i], yield_deformation[i], crack_width_max,
-                opening[i], plastic_n[i], failed[i])
-            ratio = 1.0
-            if opening[i] * kn[i] > tensile_force[i]:
-                ratio = tension_envelope(opening[i], kn[i], tensile_force[i],
-                                         crack_width_max) / tensile_force[i]
-            fs, plastic_s[i], failed[i] = mohr_coulomb_shear(
-                ds, ks[i], fn, cohesion[i], tan_friction[i], tan_residual[i], ratio,
-                plastic_s[i], failed[i])
-        # Trapezoidal work, split where the normal force changes slope at zero elastic
-        # deformation (contact lift-off, crack closure): exact for piecewise-linear laws,
-        # so chatter of a contact does not pollute the energy balance.
-        before = delta_n[i] - offset_before
-        if before * (dn - plastic_n[i]) < 0.0:
-            work_n = 0.5 * force_n[i] * (offset_before - delta_n[i]) \
-                + 0.5 * fn * (dn - offset_before)
-        else:
-            work_n = 0.5 * (force_n[i] + fn) * (dn - delta_n[i])
-        spring_work[i] += work_n + 0.5 * (force_s[i] + fs) * (ds - delta_s[i])
-        force_n[i] = fn
-        force_s[i] = fs
-        delta_n[i] = dn
-        delta_s[i] = ds
-        force_xy[i, 0] = fn * nx - fs * ny
-        force_xy[i, 1] = fn * ny + fs * nx
+    for e in prange(len(kn)):
+        a = body_a[e]
+        b = body_b[e]
+        nx = normal[e, 0]
+        ny = normal[e, 1]
+        kind = law[e]
+        fx_total = 0.0
+        fy_total = 0.0
+        moment_a = 0.0
+        moment_b = 0.0
+        for p in range(2 * e, 2 * e + 2):
+            # displacement of the integration point as carried by each rigid body
+            ax = displacement[a, 0] - displacement[a, 2] * lever_a[p, 1]
+            ay = displacement[a, 1] + displacement[a, 2] * lever_a[p, 0]
+            bx = displacement[b, 0] - displacement[b, 2] * lever_b[p, 1]
+            by = displacement[b, 1] + displacement[b, 2] * lever_b[p, 0]
+            dx = bx - ax
+            dy = by - ay
+            dn = dx * nx + dy * ny
+            ds = -dx * ny + dy * nx  # tangent t = (−ny, nx)
+            offset_before = plastic_n[p]
+            fn, fs = _point_force(dn, ds, kind, kn[e], ks[e], tensile_force[e],
+                                  yield_deformation[e], cohesion[e], tan_friction[e],
+                                  tan_residual[e], crack_width_max, opening, plastic_n,
+                                  plastic_s, failed, p)
+            # Trapezoidal work, split where the normal force changes slope at zero elastic
+            # deformation (contact lift-off, crack closure): exact for piecewise-linear
+            # laws, so chatter of a contact does not pollute the energy balance.
+            if (delta_n[p] - offset_before) * (dn - plastic_n[p]) < 0.0:
+                work_n = 0.5 * force_n[p] * (offset_before - delta_n[p]) \
+                    + 0.5 * fn * (dn - offset_before)
+            else:
+                work_n = 0.5 * (force_n[p] + fn) * (dn - delta_n[p])
+            spring_work[p] += work_n + 0.5 * (force_s[p] + fs) * (ds - delta_s[p])
+            force_n[p] = fn
+            force_s[p] = fs
+            delta_n[p] = dn
+            delta_s[p] = ds
+            fx = fn * nx - fs * ny
+            fy = fn * ny + fs * nx
+            fx_total += fx
+            fy_total += fy
+            moment_a += lever_a[p, 0] * fy - lever_a[p, 1] * fx
+            moment_b -= lever_b[p, 0] * fy - lever_b[p, 1] * fx
+        edge_force[e, 0] = fx_total
+        edge_force[e, 1] = fy_total
+        edge_force[e, 2] = moment_a
+        edge_force[e, 3] = moment_b
 
 
 @njit(parallel=True, cache=True)
-def gather_and_integrate(force_xy, lever_a, lever_b, offsets, spring_index, is_b, free,
-                         mass, lever, damping, dt, displacement, velocity, body_force,
-                         residual_sq, damping_work, kinetic):
-    """Sum spring forces on every body; integrate the free ones.
+def gather_and_integrate(edge_force, offsets, edge_index, is_b, free, mass, lever, damping,
+                         dt, displacement, velocity, body_force, residual_sq, damping_work,
+                         kinetic):
+    """Sum edge forces on every body; integrate the free ones.
 
     body_force (n_bodies, 3) receives fx, fy, moment; for kinematic bodies (plates) it is
     the reaction the springs exert on them. residual_sq: |f|² + (M/lever)²; damping_work
@@ -113,20 +135,15 @@ def gather_and_integrate(force_xy, lever_a, lever_b, offsets, spring_index, is_b
         fy = 0.0
         moment = 0.0
         for k in range(offsets[body], offsets[body + 1]):
-            s = spring_index[k]
+            e = edge_index[k]
             if is_b[k]:
-                px = -force_xy[s, 0]
-                py = -force_xy[s, 1]
-                rx = lever_b[s, 0]
-                ry = lever_b[s, 1]
+                fx -= edge_force[e, 0]
+                fy -= edge_force[e, 1]
+                moment += edge_force[e, 3]
             else:
-                px = force_xy[s, 0]
-                py = force_xy[s, 1]
-                rx = lever_a[s, 0]
-                ry = lever_a[s, 1]
-            fx += px
-            fy += py
-            moment += rx * py - ry * px
+                fx += edge_force[e, 0]
+                fy += edge_force[e, 1]
+                moment += edge_force[e, 2]
         body_force[body, 0] = fx
         body_force[body, 1] = fy
         body_force[body, 2] = moment
@@ -169,10 +186,10 @@ def relax(max_steps, ramp_steps, plate_step, top, tolerance, check_every,
           # network
           body_a, body_b, lever_a, lever_b, normal, kn, ks, law, tensile_force,
           yield_deformation, cohesion, tan_friction, tan_residual, crack_width_max,
-          offsets, spring_index, is_b, free, mass, lever, damping, dt,
+          offsets, edge_index, is_b, free, mass, lever, damping, dt,
           # state (in/out)
           displacement, velocity, body_force, opening, plastic_n, plastic_s, failed,
-          force_n, force_s, delta_n, delta_s, force_xy, spring_work,
+          force_n, force_s, delta_n, delta_s, edge_force, spring_work,
           residual_sq, damping_work, kinetic, external_work):
     """Move the top plate down by plate_step per step for ramp_steps steps, then hold it
     and relax until the out-of-balance norm ≤ tolerance · |plate reaction|.
@@ -190,10 +207,10 @@ def relax(max_steps, ramp_steps, plate_step, top, tolerance, check_every,
         spring_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks, law,
                       tensile_force, yield_deformation, cohesion, tan_friction,
                       tan_residual, crack_width_max, opening, plastic_n, plastic_s, failed,
-                      force_n, force_s, delta_n, delta_s, force_xy, spring_work)
-        gather_and_integrate(force_xy, lever_a, lever_b, offsets, spring_index, is_b, free,
-                             mass, lever, damping, dt, displacement, velocity, body_force,
-                             residual_sq, damping_work, kinetic)
+                      force_n, force_s, delta_n, delta_s, edge_force, spring_work)
+        gather_and_integrate(edge_force, offsets, edge_index, is_b, free, mass, lever,
+                             damping, dt, displacement, velocity, body_force, residual_sq,
+                             damping_work, kinetic)
         if moving:
             # The loading agent holds the plate against the springs' reaction R:
             # its work is −R·Δu, with Δu = −plate_step (downwards).

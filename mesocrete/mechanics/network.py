@@ -40,43 +40,53 @@ PLATE_POISSON = 0.3
 @dataclass(frozen=True)
 class Network:
     """Struct of arrays. n_bodies = n_cells + 2; body n_cells is the bottom plate, n_cells+1
-    the top plate. Spring i acts between body_a[i] and body_b[i] at point[i]."""
+    the top plate. Edge e (a facet, or a plate contact) joins body_a[e] and body_b[e] and
+    carries integration points 2e and 2e+1 ("springs": a normal and a shear spring each).
+    Stiffness and strength are per edge (both points carry half of the edge's)."""
 
     n_cells: int
+    n_facets: int              # edges 0..n_facets-1 are facets, the rest plate contacts
     centroid: np.ndarray       # (n_bodies, 2) reference position of each body, mm
     lever: np.ndarray          # (n_bodies,) length used to compare moments with forces, mm
     real_mass: np.ndarray      # (n_bodies, 3) mass (t) for u, v and polar inertia (t·mm²)
     free: np.ndarray           # (n_bodies,) bool: integrated (cells) or kinematic (plates)
 
-    body_a: np.ndarray         # (n_springs,) int64
-    body_b: np.ndarray         # (n_springs,) int64
+    # --- per edge ---
+    body_a: np.ndarray         # (n_edges,) int64
+    body_b: np.ndarray         # (n_edges,) int64
+    normal: np.ndarray         # (n_edges, 2) unit normal from a to b
+    kn: np.ndarray             # (n_edges,) normal stiffness of ONE integration point, N/mm
+    ks: np.ndarray             # (n_edges,) shear stiffness of one point, N/mm
+    law: np.ndarray            # (n_edges,) int8: LAW_* of laws.py
+    tensile_force: np.ndarray  # (n_edges,) F_tmax of one point, N
+    yield_deformation: np.ndarray  # (n_edges,) δ_cmax, mm
+    cohesion: np.ndarray       # (n_edges,) of one point, N
+    tan_friction: np.ndarray   # (n_edges,) tan φ (plate contacts: μ)
+    tan_residual: np.ndarray   # (n_edges,) tan φ_res
+    crack_width_max: float     # mm
+
+    # --- per integration point (2 per edge) ---
     point: np.ndarray          # (n_springs, 2) location, mm
     lever_a: np.ndarray        # (n_springs, 2) point − centroid of body a, mm
     lever_b: np.ndarray        # (n_springs, 2) point − centroid of body b, mm
-    normal: np.ndarray         # (n_springs, 2) unit normal from a to b
-    kn: np.ndarray             # (n_springs,) N/mm
-    ks: np.ndarray             # (n_springs,) N/mm
-    law: np.ndarray            # (n_springs,) int8: LAW_* of laws.py
-    tensile_force: np.ndarray  # (n_springs,) F_tmax of this point, N
-    yield_deformation: np.ndarray  # (n_springs,) δ_cmax, mm
-    cohesion: np.ndarray       # (n_springs,) N
-    tan_friction: np.ndarray   # (n_springs,) tan φ (plate contacts: μ)
-    tan_residual: np.ndarray   # (n_springs,) tan φ_res
-    crack_width_max: float     # mm
-    facet: np.ndarray          # (n_springs,) int64: facet index, -1 for plate contacts
 
-    # body → springs, CSR, fixed order (deterministic gathers)
-    body_spring_offsets: np.ndarray  # (n_bodies + 1,) int64
-    body_spring_index: np.ndarray    # (n_refs,) int64
-    body_spring_is_b: np.ndarray     # (n_refs,) bool: the body is side b of that spring
+    # body → edges, CSR, fixed order (deterministic gathers)
+    body_edge_offsets: np.ndarray  # (n_bodies + 1,) int64
+    body_edge_index: np.ndarray    # (n_refs,) int64
+    body_edge_is_b: np.ndarray     # (n_refs,) bool: the body is side b of that edge
 
     @property
     def n_bodies(self) -> int:
         return len(self.free)
 
     @property
-    def n_springs(self) -> int:
+    def n_edges(self) -> int:
         return len(self.kn)
+
+    @property
+    def n_springs(self) -> int:
+        """Integration points (each a normal + shear spring pair)."""
+        return 2 * len(self.kn)
 
     @property
     def bottom_plate(self) -> int:
@@ -85,6 +95,10 @@ class Network:
     @property
     def top_plate(self) -> int:
         return self.n_cells + 1
+
+    def per_spring(self, values: np.ndarray) -> np.ndarray:
+        """Repeat a per-edge array for the two integration points of each edge."""
+        return np.repeat(values, 2, axis=0)
 
 
 def _cell_materials(mesh: Mesh, spec: SpecimenSpec) -> tuple[np.ndarray, np.ndarray]:
@@ -143,33 +157,25 @@ def build_network(mesh: Mesh, spec: SpecimenSpec) -> Network:
     contact_law = LAW_CONTACT_BONDED if spec.plates.restraint == "bonded" else LAW_CONTACT_FRICTION
     contact_normal = np.where((contact_side == SIDE_TOP)[:, None], [0.0, 1.0], [0.0, -1.0])
 
-    # ---- both kinds, two integration points each --------------------------------------
-    def twice(values):
-        return np.repeat(np.asarray(values), 2, axis=0)
-
+    # ---- both kinds: per edge, then two integration points per edge -----------------
     n_facets = mesh.n_facets
-    body_a = np.concatenate([twice(c1), twice(contact_cell)]).astype(np.int64)
-    body_b = np.concatenate([twice(c2), twice(plate)]).astype(np.int64)
+    n_contacts = len(contact_cell)
+    body_a = np.concatenate([c1, contact_cell]).astype(np.int64)
+    body_b = np.concatenate([c2, plate]).astype(np.int64)
     point = np.concatenate([_two_points(mesh.facet_endpoints),
                             _two_points(mesh.boundary_endpoints[on_plate])])
-    normal = np.concatenate([twice(mesh.facet_normal), twice(contact_normal)])
-    kn = 0.5 * np.concatenate([twice(kn_f), twice(kn_c)])
-    ks = 0.5 * np.concatenate([twice(ks_f), twice(ks_c)])
-    law = np.concatenate([twice(facet_law),
-                          np.full(2 * len(contact_cell), contact_law, np.int8)])
-    zeros_c = np.zeros(2 * len(contact_cell))
-    tensile_force = np.concatenate([twice(f_t * strength * half_area), zeros_c])
-    yield_deformation = np.concatenate(
-        [twice(m.compressive_strain_factor * (h1 + h2)), zeros_c])
-    cohesion = np.concatenate(
-        [twice(m.cohesion_factor * f_t * strength * half_area), zeros_c])
-    tan_friction = np.concatenate([
-        np.full(2 * n_facets, tan_deg(m.friction_angle_deg)),
-        np.full(2 * len(contact_cell), spec.plates.friction_coefficient)])
-    tan_residual = np.concatenate([
-        np.full(2 * n_facets, tan_deg(m.residual_friction_angle_deg)),
-        np.full(2 * len(contact_cell), spec.plates.friction_coefficient)])
-    facet = np.concatenate([twice(np.arange(n_facets)), np.full(2 * len(contact_cell), -1)])
+    normal = np.concatenate([mesh.facet_normal, contact_normal])
+    kn = 0.5 * np.concatenate([kn_f, kn_c])
+    ks = 0.5 * np.concatenate([ks_f, ks_c])
+    law = np.concatenate([facet_law, np.full(n_contacts, contact_law, np.int8)])
+    zeros_c = np.zeros(n_contacts)
+    tensile_force = np.concatenate([f_t * strength * half_area, zeros_c])
+    yield_deformation = np.concatenate([m.compressive_strain_factor * (h1 + h2), zeros_c])
+    cohesion = np.concatenate([m.cohesion_factor * f_t * strength * half_area, zeros_c])
+    tan_friction = np.concatenate([np.full(n_facets, tan_deg(m.friction_angle_deg)),
+                                   np.full(n_contacts, spec.plates.friction_coefficient)])
+    tan_residual = np.concatenate([np.full(n_facets, tan_deg(m.residual_friction_angle_deg)),
+                                   np.full(n_contacts, spec.plates.friction_coefficient)])
 
     # ---- bodies -----------------------------------------------------------------------
     centroid = np.vstack([mesh.centroid, [[mesh.width / 2, 0.0], [mesh.width / 2, mesh.height]]])
@@ -183,21 +189,22 @@ def build_network(mesh: Mesh, spec: SpecimenSpec) -> Network:
     free = np.ones(n_cells + 2, bool)
     free[n_cells:] = False
 
-    lever_a = point - centroid[body_a]
-    lever_b = point - centroid[body_b]
-    offsets, index, is_b = _body_spring_csr(body_a, body_b, n_cells + 2)
+    lever_a = point - centroid[np.repeat(body_a, 2)]
+    lever_b = point - centroid[np.repeat(body_b, 2)]
+    offsets, index, is_b = _body_edge_csr(body_a, body_b, n_cells + 2)
 
     return Network(
-        n_cells=n_cells, centroid=centroid, lever=lever, real_mass=real_mass, free=free,
-        body_a=body_a, body_b=body_b, point=point, lever_a=lever_a, lever_b=lever_b,
-        normal=normal, kn=kn, ks=ks, law=law, tensile_force=tensile_force,
+        n_cells=n_cells, n_facets=n_facets, centroid=centroid, lever=lever,
+        real_mass=real_mass, free=free, body_a=body_a, body_b=body_b, normal=normal,
+        kn=kn, ks=ks, law=law, tensile_force=tensile_force,
         yield_deformation=yield_deformation, cohesion=cohesion, tan_friction=tan_friction,
-        tan_residual=tan_residual, crack_width_max=m.crack_width_max_mm, facet=facet,
-        body_spring_offsets=offsets, body_spring_index=index, body_spring_is_b=is_b)
+        tan_residual=tan_residual, crack_width_max=m.crack_width_max_mm, point=point,
+        lever_a=lever_a, lever_b=lever_b, body_edge_offsets=offsets,
+        body_edge_index=index, body_edge_is_b=is_b)
 
 
-def _body_spring_csr(body_a, body_b, n_bodies):
-    """For each body the springs that touch it, in increasing spring order."""
+def _body_edge_csr(body_a, body_b, n_bodies):
+    """For each body the edges that touch it, in increasing edge order."""
     n = len(body_a)
     bodies = np.concatenate([body_a, body_b])
     springs = np.concatenate([np.arange(n), np.arange(n)])

@@ -61,7 +61,7 @@ class SolverState:
     force_s: np.ndarray
     delta_n: np.ndarray
     delta_s: np.ndarray
-    force_xy: np.ndarray
+    edge_force: np.ndarray
     spring_work: np.ndarray
     residual_sq: np.ndarray
     damping_work: np.ndarray
@@ -70,13 +70,13 @@ class SolverState:
 
     @classmethod
     def zeros(cls, network: Network) -> "SolverState":
-        nb, ns = network.n_bodies, network.n_springs
+        nb, ns, ne = network.n_bodies, network.n_springs, network.n_edges
         return cls(
             displacement=np.zeros((nb, 3)), velocity=np.zeros((nb, 3)),
             body_force=np.zeros((nb, 3)), opening=np.zeros(ns), plastic_n=np.zeros(ns),
             plastic_s=np.zeros(ns), failed=np.zeros(ns, np.int8), force_n=np.zeros(ns),
             force_s=np.zeros(ns), delta_n=np.zeros(ns), delta_s=np.zeros(ns),
-            force_xy=np.zeros((ns, 2)), spring_work=np.zeros(ns),
+            edge_force=np.zeros((ne, 4)), spring_work=np.zeros(ns),
             residual_sq=np.zeros(nb), damping_work=np.zeros(nb), kinetic=np.zeros(nb))
 
     # --- energies (N·mm) ----------------------------------------------------------------
@@ -108,10 +108,10 @@ def relax(network: Network, state: SolverState, timestep: TimeStep, *, max_steps
         energy_limit_factor,
         n.body_a, n.body_b, n.lever_a, n.lever_b, n.normal, n.kn, n.ks, n.law,
         n.tensile_force, n.yield_deformation, n.cohesion, n.tan_friction, n.tan_residual,
-        n.crack_width_max, n.body_spring_offsets, n.body_spring_index, n.body_spring_is_b,
+        n.crack_width_max, n.body_edge_offsets, n.body_edge_index, n.body_edge_is_b,
         n.free, timestep.mass, n.lever, damping, timestep.dt,
         s.displacement, s.velocity, s.body_force, s.opening, s.plastic_n, s.plastic_s,
-        s.failed, s.force_n, s.force_s, s.delta_n, s.delta_s, s.force_xy, s.spring_work,
+        s.failed, s.force_n, s.force_s, s.delta_n, s.delta_s, s.edge_force, s.spring_work,
         s.residual_sq, s.damping_work, s.kinetic, s.external_work)
 
 
@@ -127,16 +127,14 @@ def check_status(status: int, steps: int, timestep: TimeStep) -> None:
             f"of this network (computed bound {timestep.stable_limit:.4g})")
 
 
-def crack_width_per_facet(network: Network, state: SolverState, n_facets: int) -> np.ndarray:
-    """Inelastic opening (mm) of each facet: max over its integration points of δ − F/kn."""
-    on_facet = network.facet >= 0
-    elastic = state.delta_n - state.plastic_n
-    width = np.where(on_facet & (network.law == LAW_SOFTENING) & (elastic > 0),
-                     elastic - state.force_n / network.kn, 0.0)
-    width = np.maximum(width, 0.0)
-    out = np.zeros(n_facets)
-    np.maximum.at(out, network.facet[on_facet], width[on_facet])
-    return out.astype(np.float32)
+def crack_width_per_facet(network: Network, state: SolverState) -> np.ndarray:
+    """Inelastic opening (mm) of each facet: max over its two points of δ − F/kn."""
+    n = 2 * network.n_facets
+    kn = network.per_spring(network.kn[: network.n_facets])
+    softening = network.per_spring(network.law[: network.n_facets]) == LAW_SOFTENING
+    elastic = state.delta_n[:n] - state.plastic_n[:n]
+    width = np.where(softening & (elastic > 0), elastic - state.force_n[:n] / kn, 0.0)
+    return np.maximum(width, 0.0).reshape(-1, 2).max(axis=1).astype(np.float32)
 
 
 def _lateral_cells(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
@@ -208,6 +206,7 @@ def solve(mesh: Mesh, network: Network, spec: SpecimenSpec, *,
 
     # Per-step plate movement: a small fraction of a typical spring's cracking deformation.
     softening = network.law == LAW_SOFTENING
+    n_softening_springs = 2 * int(softening.sum())
     cracking = (network.tensile_force[softening] / network.kn[softening]
                 if softening.any() else
                 np.array([materials.mortar.tensile_strength_mpa
@@ -256,7 +255,7 @@ def solve(mesh: Mesh, network: Network, spec: SpecimenSpec, *,
         frame = None
         if keeper.due(strain) or (is_peak and keeper.wanted > 0):
             frame = Frame(index=-1, strain=strain, stress_mpa=stress,
-                          crack_width=crack_width_per_facet(network, state, mesh.n_facets),
+                          crack_width=crack_width_per_facet(network, state),
                           displacement=state.displacement[: network.n_cells].astype(np.float32))
             if keeper.due(strain):
                 keeper.add(frame)
@@ -292,8 +291,7 @@ def solve(mesh: Mesh, network: Network, spec: SpecimenSpec, *,
         # ---- adapt the increment: small where springs are cracking ------------------
         new_cracks = cracked - cracked_before
         cracked_before = cracked
-        n_soft = max(int(softening.sum()), 1)
-        if post_peak or new_cracks > 0.002 * n_soft:
+        if post_peak or new_cracks > 0.002 * max(n_softening_springs, 1):
             increment = max(increment * 0.5, loading.min_strain_increment)
         elif new_cracks == 0:
             increment = min(increment * 1.5, loading.strain_increment)

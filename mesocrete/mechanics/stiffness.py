@@ -36,10 +36,11 @@ def assemble_stiffness(network: Network) -> sp.csr_matrix:
 
     Plate contacts are included with their compressive stiffness (valid while in contact).
     """
-    n = network.normal
+    n = network.per_spring(network.normal)
     t = np.column_stack([-n[:, 1], n[:, 0]])
-    local = (network.kn[:, None, None] * n[:, :, None] * n[:, None, :]
-             + network.ks[:, None, None] * t[:, :, None] * t[:, None, :])
+    kn, ks = network.per_spring(network.kn), network.per_spring(network.ks)
+    local = (kn[:, None, None] * n[:, :, None] * n[:, None, :]
+             + ks[:, None, None] * t[:, :, None] * t[:, None, :])
     op_a = _body_operator(network.lever_a)
     op_b = _body_operator(network.lever_b)
     # δ = B_b q_b − B_a q_a ;  K_xy = s_x s_y B_xᵀ K_l B_y with s_a = −1, s_b = +1
@@ -49,7 +50,7 @@ def assemble_stiffness(network: Network) -> sp.csr_matrix:
         ("a", "b"): -np.einsum("nki,nkl,nlj->nij", op_a, local, op_b),
     }
     blocks[("b", "a")] = np.transpose(blocks[("a", "b")], (0, 2, 1))
-    body = {"a": network.body_a, "b": network.body_b}
+    body = {"a": network.per_spring(network.body_a), "b": network.per_spring(network.body_b)}
     rows, cols, vals = [], [], []
     local_index = np.arange(3)
     for (x, y), block in blocks.items():
