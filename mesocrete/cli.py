@@ -112,8 +112,9 @@ def _add_presets_command(subcommands) -> None:
 
 # --- mesh ---------------------------------------------------------------------------------
 
-def print_mesh_report(spec: SpecimenSpec, stats: dict, file=sys.stdout) -> None:
+def print_mesh_report(spec: SpecimenSpec, stats: dict, file=None) -> None:
     """Achieved geometry beside the target: counts, area fraction, classes, warnings."""
+    file = sys.stdout if file is None else file
     g = spec.geometry
     label = spec.name or "specimen"
     print(f"{label}: {g.width_mm:g} × {g.height_mm:g} mm, seed {g.seed}: "

@@ -22,9 +22,10 @@ from .voronoi import bounded_voronoi
 
 #: Smallest cell area / mean cell area that the generator guarantees (-). Every cell
 #: contains the disk of radius r/2 around its nucleus (spacing r, edge margin r/2), so
-#: its area is at least π r²/4 ≈ 0.48 × the mean cell area at the calibrated density
-#: (sampling.DENSITY = 0.6155 points per r²); 0.4 leaves room for the count fluctuation
-#: and for specimens of only a few cells across. Measured: 0.52–0.56 for C1–C5.
+#: its area is at least π r²/4 ≈ 0.49 × the mean cell area at the calibrated density
+#: (sampling.DENSITY = 0.6235 points per r²); 0.4 leaves room for the count fluctuation
+#: and for specimens only a few cells across, where the edge margin is clamped.
+#: Measured over 150 seeds (C1–C5, 4 to 40 000 cells): 0.52 at the least.
 MIN_CELL_AREA_RATIO = 0.4
 
 #: The achieved aggregate area fraction is reported as short of the target when it falls
@@ -103,6 +104,14 @@ def _placement_stats(spec: SpecimenSpec, area: np.ndarray, phase: np.ndarray,
         for plan, placed in zip(placement.plans, placement.placed):
             classes.append({"diameter_mm": plan.diameter_mm, "percent": plan.percent,
                             "planned": plan.planned, "placed": placed})
+            if plan.planned == 0 and plan.percent > 0:
+                share = plan.percent / 100.0 * target * specimen_area
+                warnings.append(
+                    f"no {plan.diameter_mm:g} mm aggregate planned: its {plan.percent:g} % "
+                    f"share ({share:.0f} mm²) of the aggregate area of a {width:g} × "
+                    f"{height:g} mm specimen, with the residual carried from the larger "
+                    f"classes, rounds to zero aggregates of {plan.nominal_area:.0f} mm²; "
+                    f"the area went to the smaller classes")
             if placed < plan.planned:
                 warnings.append(
                     f"{plan.diameter_mm:g} mm aggregates: placed {placed} of {plan.planned} "

@@ -31,43 +31,53 @@ import numpy as np
 #: Candidates tried around an active point before it is retired (Bridson's k).
 N_ATTEMPTS = 30
 
+#: Darts thrown into each grid cell left empty by the growth (gap filling).
+N_FILL_ATTEMPTS = 4
+
 #: Measured interior density of the sample: points per r² (r = minimum spacing). A
-#: maximal random packing reaches about 0.69; Bridson with k = 30 and candidates uniform
-#: in the annulus r..2r stops short of maximal. `calibrate_density()` (8 seeds, 400r ×
-#: 400r and 20r × 2000r domains) gave 0.6154 / 0.6156 (300r squares): 0.6155.
-DENSITY = 0.6155
+#: maximal random packing reaches about 0.69; Bridson with k = 30, candidates uniform
+#: in the annulus r..2r and 4 gap-filling darts per empty grid cell stops short of
+#: maximal. `calibrate_density()` (8 seeds, 400r × 400r and 20r × 2000r domains) gave
+#: 0.62345, and 0.62357 with 300r squares.
+DENSITY = 0.6235
 
 #: Measured excess of points per unit length of the domain's perimeter, per r
-#: (from the same calibration, on elongated domains): 0.146 / 0.145.
-EDGE_DENSITY = 0.146
+#: (from the same calibration, on elongated domains): 0.1686 / 0.1675.
+EDGE_DENSITY = 0.168
 
 
 @numba.njit(cache=True)
-def _poisson_disk(x0, y0, width, height, spacing, n_attempts, seed, max_points):
-    """Bridson sampling of the rectangle [x0, x0+width) × [y0, y0+height).
-
-    Returns (n_points, 2) float64 positions (mm), no two closer than `spacing`.
-    """
-    np.random.seed(seed)
-    cell = spacing / math.sqrt(2.0)
-    nx = max(1, int(math.ceil(width / cell)))
-    ny = max(1, int(math.ceil(height / cell)))
-    grid = np.full(nx * ny, -1, dtype=np.int64)
-    points = np.empty((max_points, 2), dtype=np.float64)
-    active = np.empty(max_points, dtype=np.int64)
-    spacing2 = spacing * spacing
-
-    x = x0 + np.random.random() * width
-    y = y0 + np.random.random() * height
-    points[0, 0] = x
-    points[0, 1] = y
+def _is_far(x, y, points, grid, nx, ny, x0, y0, cell, spacing2):
+    """True if (x, y) is in a free grid cell and at least the spacing from every point."""
     gx = min(int((x - x0) / cell), nx - 1)
     gy = min(int((y - y0) / cell), ny - 1)
-    grid[gy * nx + gx] = 0
-    active[0] = 0
-    n_points = 1
-    n_active = 1
+    if grid[gy * nx + gx] >= 0:
+        return False
+    for jy in range(max(gy - 2, 0), min(gy + 3, ny)):
+        for jx in range(max(gx - 2, 0), min(gx + 3, nx)):
+            other = grid[jy * nx + jx]
+            if other >= 0:
+                dx = points[other, 0] - x
+                dy = points[other, 1] - y
+                if dx * dx + dy * dy < spacing2:
+                    return False
+    return True
 
+
+@numba.njit(cache=True)
+def _insert(x, y, points, grid, nx, ny, x0, y0, cell, n_points):
+    gx = min(int((x - x0) / cell), nx - 1)
+    gy = min(int((y - y0) / cell), ny - 1)
+    points[n_points, 0] = x
+    points[n_points, 1] = y
+    grid[gy * nx + gx] = n_points
+
+
+@numba.njit(cache=True)
+def _grow(points, n_points, active, n_active, grid, nx, ny, x0, y0, width, height, cell,
+          spacing, n_attempts, max_points):
+    """Bridson's growth from the active points; returns the new number of points."""
+    spacing2 = spacing * spacing
     while n_active > 0 and n_points < max_points:
         slot = np.random.randint(0, n_active)
         origin = active[slot]
@@ -82,26 +92,8 @@ def _poisson_disk(x0, y0, width, height, spacing, n_attempts, seed, max_points):
             y = py + rho * math.sin(angle)
             if x < x0 or x >= x0 + width or y < y0 or y >= y0 + height:
                 continue
-            gx = min(int((x - x0) / cell), nx - 1)
-            gy = min(int((y - y0) / cell), ny - 1)
-            if grid[gy * nx + gx] >= 0:
-                continue
-            far = True
-            for jy in range(max(gy - 2, 0), min(gy + 3, ny)):
-                for jx in range(max(gx - 2, 0), min(gx + 3, nx)):
-                    other = grid[jy * nx + jx]
-                    if other >= 0:
-                        dx = points[other, 0] - x
-                        dy = points[other, 1] - y
-                        if dx * dx + dy * dy < spacing2:
-                            far = False
-                            break
-                if not far:
-                    break
-            if far:
-                points[n_points, 0] = x
-                points[n_points, 1] = y
-                grid[gy * nx + gx] = n_points
+            if _is_far(x, y, points, grid, nx, ny, x0, y0, cell, spacing2):
+                _insert(x, y, points, grid, nx, ny, x0, y0, cell, n_points)
                 active[n_active] = n_points
                 n_points += 1
                 n_active += 1
@@ -110,11 +102,56 @@ def _poisson_disk(x0, y0, width, height, spacing, n_attempts, seed, max_points):
         if not found:
             n_active -= 1
             active[slot] = active[n_active]
+    return n_points
+
+
+@numba.njit(cache=True)
+def _poisson_disk(x0, y0, width, height, spacing, n_attempts, n_fill_attempts, seed,
+                  max_points):
+    """Bridson sampling of the rectangle [x0, x0+width) × [y0, y0+height).
+
+    After the growth from the first point stops, every still-empty grid cell gets
+    n_fill_attempts darts; one that lands restarts the growth from there. This fills the
+    gaps the growth leaves behind (badly so in strips narrower than 2r, where most of
+    the annulus falls outside the domain). Returns (n_points, 2) float64 positions (mm),
+    no two closer than `spacing`.
+    """
+    np.random.seed(seed)
+    cell = spacing / math.sqrt(2.0)
+    nx = max(1, int(math.ceil(width / cell)))
+    ny = max(1, int(math.ceil(height / cell)))
+    grid = np.full(nx * ny, -1, dtype=np.int64)
+    points = np.empty((max_points, 2), dtype=np.float64)
+    active = np.empty(max_points, dtype=np.int64)
+    spacing2 = spacing * spacing
+
+    _insert(x0 + np.random.random() * width, y0 + np.random.random() * height,
+            points, grid, nx, ny, x0, y0, cell, 0)
+    active[0] = 0
+    n_points = _grow(points, 1, active, 1, grid, nx, ny, x0, y0, width, height, cell,
+                     spacing, n_attempts, max_points)
+    for g in range(nx * ny):
+        if grid[g] >= 0:
+            continue
+        gx = g % nx
+        gy = g // nx
+        for _ in range(n_fill_attempts):
+            x = x0 + (gx + np.random.random()) * cell
+            y = y0 + (gy + np.random.random()) * cell
+            if x >= x0 + width or y >= y0 + height:
+                continue
+            if _is_far(x, y, points, grid, nx, ny, x0, y0, cell, spacing2):
+                _insert(x, y, points, grid, nx, ny, x0, y0, cell, n_points)
+                active[0] = n_points
+                n_points = _grow(points, n_points + 1, active, 1, grid, nx, ny, x0, y0,
+                                 width, height, cell, spacing, n_attempts, max_points)
+                break
     return points[:n_points].copy()
 
 
 def poisson_disk(x0: float, y0: float, width: float, height: float, spacing: float,
-                 seed: int, n_attempts: int = N_ATTEMPTS) -> np.ndarray:
+                 seed: int, n_attempts: int = N_ATTEMPTS,
+                 n_fill_attempts: int = N_FILL_ATTEMPTS) -> np.ndarray:
     """Poisson-disk points in [x0, x0+width) × [y0, y0+height), spacing ≥ `spacing` (mm).
 
     Returns (n_points, 2) float64 positions (mm). Deterministic in `seed`.
@@ -125,7 +162,7 @@ def poisson_disk(x0: float, y0: float, width: float, height: float, spacing: flo
     # accounts for points on the domain edge.
     max_points = int((width + spacing) * (height + spacing) / (0.866 * spacing**2)) + 16
     return _poisson_disk(float(x0), float(y0), float(width), float(height), float(spacing),
-                         int(n_attempts), int(seed), max_points)
+                         int(n_attempts), int(n_fill_attempts), int(seed), max_points)
 
 
 def expected_points(width: float, height: float, spacing: float) -> float:

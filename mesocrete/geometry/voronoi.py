@@ -11,7 +11,11 @@ the rectangle.
 Only nuclei within MIRROR_BAND·r of an edge are mirrored: a cell can only reach an edge
 if its nucleus is within the largest empty circle of the sample (< 2r for a Bridson
 sample, plus the r/2 edge margin), so 4r is ample; `bounded_voronoi` checks that every
-kept cell is closed and inside the rectangle and raises otherwise.
+kept cell is closed and inside the rectangle, and otherwise mirrors every nucleus
+(specimens only a few cells across). Qhull can refuse exactly co-circular input (a
+nucleus and mirror images of a one-column specimen); it is then run with joggled input
+('QJ', Qhull's own fixed seed); only the choice of diagonal among co-circular points
+depends on the joggle, and the circumcentres are computed from the exact points.
 
 Floating-point clean-up:
 - vertices within SNAP_TOLERANCE·max(W, H) of an edge are put exactly on it, so boundary
@@ -24,12 +28,10 @@ Floating-point clean-up:
 
 from __future__ import annotations
 
-from itertools import chain
-
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
-from scipy.spatial import Voronoi, cKDTree
+from scipy.spatial import Delaunay, QhullError, cKDTree
 
 #: Nuclei closer than this many spacings r to an edge are mirrored across it.
 MIRROR_BAND = 4.0
@@ -57,6 +59,60 @@ def mirror_points(nuclei: np.ndarray, width: float, height: float, band: float) 
     return np.concatenate(images)
 
 
+class _OpenCell(Exception):
+    """A kept cell is not closed by the mirrored nuclei."""
+
+
+def _circumcentres(points: np.ndarray, simplices: np.ndarray) -> np.ndarray:
+    """(n_triangles, 2) circumcentres of the triangles `simplices` (n_triangles, 3)."""
+    a = points[simplices[:, 0]]
+    b = points[simplices[:, 1]] - a
+    c = points[simplices[:, 2]] - a
+    b2 = (b * b).sum(axis=1)
+    c2 = (c * c).sum(axis=1)
+    d = 2.0 * (b[:, 0] * c[:, 1] - b[:, 1] * c[:, 0])
+    return a + np.column_stack([(c[:, 1] * b2 - b[:, 1] * c2) / d,
+                                (b[:, 0] * c2 - c[:, 0] * b2) / d])
+
+
+def _original_regions(nuclei: np.ndarray, width: float, height: float, band: float,
+                      options: str | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Voronoi vertices (mm), the vertex references of the original cells and the cell of
+    each reference (unordered within a cell). Raises _OpenCell when a cell is not closed.
+
+    Built from Qhull's Delaunay triangulation (half the time of scipy's Voronoi for
+    50 000 points): the vertices of a nucleus's cell are the circumcentres of the
+    triangles around it, and the cell is closed unless the nucleus is on the hull.
+    Co-circular nuclei give repeated circumcentres, merged later with the others.
+    """
+    n_cells = len(nuclei)
+    mirrors = mirror_points(nuclei, width, height, band)
+    points = np.concatenate([nuclei, mirrors])
+    triangulation = Delaunay(points) if options is None else Delaunay(points, qhull_options=options)
+    simplices = triangulation.simplices
+    if (triangulation.convex_hull < n_cells).any():
+        raise _OpenCell("a cell is open")
+    corner = simplices.ravel()
+    triangle = np.repeat(np.arange(len(simplices), dtype=np.int64), 3)
+    original = corner < n_cells
+    cell_of_ref = corner[original].astype(np.int64)
+    refs = triangle[original]
+    order = np.argsort(cell_of_ref, kind="stable")
+    cell_of_ref, refs = cell_of_ref[order], refs[order]
+    if (np.bincount(cell_of_ref, minlength=n_cells) < 3).any():
+        raise _OpenCell("a cell has fewer than three vertices")
+    used = np.unique(refs)
+    vertices = np.full((len(simplices), 2), np.nan)
+    vertices[used] = _circumcentres(points, simplices[used])
+    snap = SNAP_TOLERANCE * max(width, height)
+    v = vertices[used]
+    outside = ~((v[:, 0] >= -snap) & (v[:, 0] <= width + snap)
+                & (v[:, 1] >= -snap) & (v[:, 1] <= height + snap))
+    if outside.any():
+        raise _OpenCell(f"{int(outside.sum())} cell vertices lie outside the specimen")
+    return vertices, refs, cell_of_ref
+
+
 def bounded_voronoi(nuclei: np.ndarray, width: float, height: float, spacing: float
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Voronoi cells of `nuclei` clipped to [0, width] × [0, height].
@@ -69,27 +125,20 @@ def bounded_voronoi(nuclei: np.ndarray, width: float, height: float, spacing: fl
     free of repeated vertices, and sharing vertex indices with its neighbours.
     """
     n_cells = len(nuclei)
-    mirrors = mirror_points(nuclei, width, height, MIRROR_BAND * spacing)
-    diagram = Voronoi(np.concatenate([nuclei, mirrors]))
-
-    regions = [diagram.regions[k] for k in diagram.point_region[:n_cells]]
-    lengths = np.fromiter((len(r) for r in regions), dtype=np.int64, count=n_cells)
-    refs = np.fromiter(chain.from_iterable(regions), dtype=np.int64, count=int(lengths.sum()))
-    if (lengths < 3).any() or (refs < 0).any():
-        raise RuntimeError("bounded Voronoi: a cell is open (the mirror band is too narrow)")
-    cell_of_ref = np.repeat(np.arange(n_cells, dtype=np.int64), lengths)
+    attempts = ((MIRROR_BAND * spacing, None), (np.inf, None), (np.inf, "Qbb Qc Qz Q12 QJ"))
+    for band, options in attempts:
+        try:
+            all_vertices, refs, cell_of_ref = _original_regions(nuclei, width, height,
+                                                                band, options)
+            break
+        except (_OpenCell, QhullError) as error:
+            failure = error
+    else:
+        raise RuntimeError(f"bounded Voronoi failed for {n_cells} nuclei: {failure}")
 
     used, refs = np.unique(refs, return_inverse=True)
-    vertices = diagram.vertices[used]
-
-    size = max(width, height)
-    snap = SNAP_TOLERANCE * size
-    outside = ((vertices[:, 0] < -snap) | (vertices[:, 0] > width + snap)
-               | (vertices[:, 1] < -snap) | (vertices[:, 1] > height + snap))
-    if outside.any():
-        raise RuntimeError(
-            f"bounded Voronoi: {int(outside.sum())} cell vertices lie outside the specimen "
-            "(the mirror band is too narrow)")
+    vertices = all_vertices[used]
+    snap = SNAP_TOLERANCE * max(width, height)
 
     # Merge near-coincident vertices: clusters of the "closer than tolerance" graph.
     pairs = cKDTree(vertices).query_pairs(MERGE_TOLERANCE * spacing, output_type="ndarray")

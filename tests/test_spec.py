@@ -1,0 +1,110 @@
+"""SpecimenSpec validation: clear pydantic errors for every kind of bad input."""
+
+import math
+
+import pytest
+from pydantic import ValidationError
+
+from mesocrete import SpecimenSpec, preset, preset_names
+from mesocrete.spec import MAX_CELLS
+
+
+def build(**sections) -> SpecimenSpec:
+    return SpecimenSpec.model_validate(sections)
+
+
+def error_text(**sections) -> str:
+    with pytest.raises(ValidationError) as caught:
+        build(**sections)
+    return str(caught.value)
+
+
+def test_defaults_and_presets_are_valid():
+    spec = SpecimenSpec()
+    assert spec.geometry.width_mm == 100 and spec.geometry.height_mm == 200
+    assert spec.aggregates.area_fraction == 0.38
+    assert sum(c.percent for c in spec.aggregates.grading) == pytest.approx(100)
+    sizes = {name: (preset(name).geometry.width_mm, preset(name).geometry.height_mm)
+             for name in preset_names()}
+    assert sizes == {"C1": (100, 200), "C2": (50, 100), "C3": (25, 50), "C4": (25, 75),
+                     "C5": (25, 200)}
+
+
+@pytest.mark.parametrize("field", ["width_mm", "height_mm", "thickness_mm", "cell_size_mm"])
+@pytest.mark.parametrize("value", [0, -1.0])
+def test_sizes_must_be_positive(field, value):
+    text = error_text(geometry={field: value})
+    assert f"geometry.{field}" in text and "greater than 0" in text
+
+
+@pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf])
+def test_nan_and_infinity_are_refused(value):
+    text = error_text(geometry={"width_mm": value})
+    assert "geometry.width_mm" in text and "finite number" in text
+    assert "finite number" in error_text(aggregates={"area_fraction": value})
+
+
+def test_cell_size_larger_than_the_specimen():
+    text = error_text(geometry={"width_mm": 30, "height_mm": 60, "cell_size_mm": 40},
+                      aggregates={"enabled": False})
+    assert "cell_size_mm (40.0) is larger than the specimen's smaller side (30.0 mm)" in text
+
+
+def test_grading_must_sum_to_100():
+    grading = [{"diameter_mm": 10, "percent": 60}, {"diameter_mm": 20, "percent": 30}]
+    assert "grading percentages sum to 90, not 100" in error_text(aggregates={"grading": grading})
+    # but a disabled grading is not checked
+    build(aggregates={"enabled": False, "grading": grading})
+
+
+def test_grading_diameters_must_be_distinct_and_not_empty():
+    grading = [{"diameter_mm": 10, "percent": 50}, {"diameter_mm": 10, "percent": 50}]
+    assert "distinct" in error_text(aggregates={"grading": grading})
+    assert "grading is empty" in error_text(aggregates={"grading": []})
+
+
+@pytest.mark.parametrize("value", [0, -0.1, 0.71, 1.0])
+def test_area_fraction_outside_0_to_0_7(value):
+    assert "aggregates.area_fraction" in error_text(aggregates={"area_fraction": value})
+
+
+def test_area_fraction_bounds_are_inclusive_at_0_7():
+    assert build(aggregates={"area_fraction": 0.7}).aggregates.area_fraction == 0.7
+
+
+def test_aggregate_larger_than_the_smaller_side():
+    text = error_text(geometry={"width_mm": 15, "height_mm": 50})
+    assert "largest aggregate (20 mm) is larger than the specimen's smaller side (15 mm)" in text
+    build(geometry={"width_mm": 15, "height_mm": 50}, aggregates={"enabled": False})
+
+
+def test_more_cells_than_max_cells():
+    text = error_text(geometry={"cell_size_mm": 0.1})
+    assert f"the limit is {MAX_CELLS}" in text
+    text = error_text(geometry={"n_cells": MAX_CELLS + 1})
+    assert f"the limit is {MAX_CELLS}" in text
+    assert build(geometry={"n_cells": MAX_CELLS}).geometry.estimated_cells == MAX_CELLS
+
+
+def test_n_cells_overrides_cell_size():
+    geometry = build(geometry={"width_mm": 50, "height_mm": 100, "n_cells": 800}).geometry
+    assert geometry.mean_cell_size_mm == pytest.approx(math.sqrt(5000 / 800))
+    assert geometry.estimated_cells == 800
+
+
+def test_unknown_fields_are_errors():
+    text = error_text(geometry={"widht_mm": 10})
+    assert "geometry.widht_mm" in text and "Extra inputs are not permitted" in text
+
+
+def test_seed_range():
+    assert "geometry.seed" in error_text(geometry={"seed": -1})
+    assert "geometry.seed" in error_text(geometry={"seed": 2**32})
+
+
+def test_hash_ignores_the_name_and_follows_the_seed():
+    a = preset("C2")
+    b = SpecimenSpec.model_validate({**a.model_dump(), "name": "another label"})
+    assert a.spec_hash() == b.spec_hash()
+    assert a.with_seed(1).spec_hash() != a.spec_hash()
+    assert SpecimenSpec.model_validate_json(a.canonical_json()).spec_hash() == a.spec_hash()
