@@ -125,7 +125,7 @@ def bounded_voronoi(nuclei: np.ndarray, width: float, height: float, spacing: fl
     free of repeated vertices, and sharing vertex indices with its neighbours.
     """
     n_cells = len(nuclei)
-    attempts = ((MIRROR_BAND * spacing, None), (np.inf, None), (np.inf, "Qbb Qc Qz Q12 QJ"))
+    attempts = ((MIRROR_BAND * spacing, None), (np.inf, None), (np.inf, "QJ Qbb Pp"))
     for band, options in attempts:
         try:
             all_vertices, refs, cell_of_ref = _original_regions(nuclei, width, height,

@@ -227,3 +227,31 @@ def test_tiny_and_slender_specimens_still_mesh():
         m = build_mesh(spec)
         assert abs(m.area.sum() - m.width * m.height) < 1e-9 * m.width * m.height
         assert m.n_facets >= 1 and len(m.boundary_cell) >= 4
+
+
+@pytest.mark.parametrize("failing", [1, 2])
+def test_voronoi_fallbacks_give_the_same_kind_of_tessellation(monkeypatch, failing):
+    """Force the first (band) or first two (band, all mirrored) attempts to fail: the
+    wider mirroring and the joggled triangulation must still give a valid partition."""
+    from mesocrete.geometry import voronoi
+    from mesocrete.geometry.cells import polygon_properties
+    from mesocrete.geometry.facets import build_facets
+    from mesocrete.geometry.sampling import sample_nuclei
+
+    real = voronoi._original_regions
+    calls = []
+
+    def failing_first(nuclei, width, height, band, options):
+        calls.append(options)
+        if len(calls) <= failing:
+            raise voronoi._OpenCell("forced")
+        return real(nuclei, width, height, band, options)
+
+    monkeypatch.setattr(voronoi, "_original_regions", failing_first)
+    nuclei, spacing = sample_nuclei(25.0, 50.0, 2.0, seed=0)
+    vertices, offsets, cell_vertices = voronoi.bounded_voronoi(nuclei, 25.0, 50.0, spacing)
+    area, centroid, _ = polygon_properties(vertices, offsets, cell_vertices, nuclei)
+    facets = build_facets(vertices, offsets, cell_vertices, centroid, 25.0, 50.0)
+    assert len(calls) == failing + 1
+    assert abs(area.sum() - 1250.0) < 1e-9 * 1250.0 and (area > 0).all()
+    assert (facets.h > 0).all() and facets.boundary_length.sum() == pytest.approx(150.0)
