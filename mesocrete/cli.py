@@ -2,7 +2,7 @@
 
     mesocrete presets
     mesocrete mesh (SPEC.json | --preset NAME) [--seed N] [--cell-size MM] --out mesh.json
-    mesocrete run  ...   (added by the solver's CLI; see `_add_run_command`)
+    mesocrete run  (SPEC.json | --preset NAME) [--seed N] [--cell-size MM] [--deliver D] --out DIR
 
 Exit codes: 0 success, 1 the computation failed, 2 bad input (unreadable or invalid
 spec, unknown preset: a field-level message, never a traceback).
@@ -158,11 +158,55 @@ def _add_mesh_command(subcommands) -> None:
 
 # --- run ----------------------------------------------------------------------------------
 
+def _run(arguments: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from .io.run_directory import write_run_directory
+    from .simulation import simulate
+
+    spec = spec_from_arguments(arguments)
+    if arguments.deliver:
+        spec = SpecimenSpec.model_validate(
+            {**spec.model_dump(mode="json"),
+             "loading": {**spec.loading.model_dump(mode="json"), "deliver": arguments.deliver}})
+    bar = tqdm(total=1000, unit="‰", disable=arguments.quiet, dynamic_ncols=True,
+               bar_format="{l_bar}{bar}| {elapsed}<{remaining} {postfix}")
+
+    def on_progress(progress: dict) -> None:
+        target = int(1000 * min(max(progress["fraction"], 0.0), 1.0))
+        if target > bar.n:
+            bar.update(target - bar.n)
+        bar.set_postfix_str(f"{progress['stage']} ε={progress['strain']:.5f} "
+                            f"σ={progress['stress_mpa']:.2f} MPa", refresh=False)
+
+    try:
+        result = simulate(spec, on_progress=on_progress)
+    finally:
+        bar.close()
+    paths = write_run_directory(result, arguments.out)
+    s = result.summary
+    print(f"peak stress {s['peak_stress_mpa']:.2f} MPa at strain {s['strain_at_peak']:.5f}; "
+          f"initial modulus {s['initial_modulus_mpa']:.0f} MPa, Poisson's ratio "
+          f"{s['poisson_ratio']:.3f}")
+    print(f"{s['n_cells']} cells, {s['steps']} steps in {s['wall_time_s']:.1f} s "
+          f"({s['spring_updates_per_s'] / 1e6:.1f} M spring updates/s); energy balance "
+          f"error {s['energy_balance_error']:.2e}")
+    for warning in s["warnings"]:
+        print(f"warning: {warning}")
+    print(f"wrote {', '.join(str(p) for p in paths.values())}")
+    return 0
+
+
 def _add_run_command(subcommands) -> None:
-    """Place for `mesocrete run SPEC.json|--preset NAME --out DIR` (DESIGN §6), added by
-    the solver's engineer: register a parser here with add_spec_arguments(parser) and
-    set_defaults(handler=...); spec_from_arguments and InputError give the same input
-    handling as `mesh`."""
+    parser = subcommands.add_parser(
+        "run", help="simulate uniaxial compression; write summary.json, curve.csv, "
+                    "results.npz and report.html")
+    add_spec_arguments(parser)
+    parser.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    parser.add_argument("--deliver", choices=["modulus", "peak", "full"],
+                        help="override loading.deliver")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.set_defaults(handler=_run)
 
 
 # --- entry point --------------------------------------------------------------------------

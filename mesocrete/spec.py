@@ -152,6 +152,10 @@ class Materials(_Model):
         37.0, ge=0, lt=89,
         description="Mohr–Coulomb friction angle φ of mortar and interface springs (deg): "
                     "shear capacity = c·b·t + tan φ·(normal compression).")
+    shear_slip_max_mm: float = Field(
+        0.01, gt=0, le=10.0,
+        description="Plastic shear slip at which the cohesion of a mortar or interface "
+                    "spring is exhausted (mm); the cohesion decays linearly with slip.")
     residual_friction_angle_deg: float = Field(
         30.0, ge=0, lt=89,
         description="Friction angle kept by a cracked spring (deg).")

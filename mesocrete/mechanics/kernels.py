@@ -36,7 +36,7 @@ STATUS_CONVERGED, STATUS_MAX_ITERATIONS, STATUS_NOT_FINITE, STATUS_ENERGY_GROWTH
 
 @njit(cache=True, inline="always")
 def _point_force(dn, ds, kind, kn, ks, tensile_force, yield_deformation, cohesion,
-                 tan_friction, tan_residual, crack_width_max, opening, plastic_n,
+                 tan_friction, tan_residual, crack_width_max, slip_max, opening, plastic_n,
                  plastic_s, failed, p):
     """Law dispatch for integration point p; updates its history in place."""
     if kind == LAW_ELASTIC:
@@ -54,14 +54,15 @@ def _point_force(dn, ds, kind, kn, ks, tensile_force, yield_deformation, cohesio
     if opening[p] * kn > tensile_force:
         ratio = tension_envelope(opening[p], kn, tensile_force, crack_width_max) / tensile_force
     fs, plastic_s[p], failed[p] = mohr_coulomb_shear(
-        ds, ks, fn, cohesion, tan_friction, tan_residual, ratio, plastic_s[p], failed[p])
+        ds, ks, fn, cohesion, tan_friction, tan_residual, ratio, slip_max, plastic_s[p],
+        failed[p])
     return fn, fs
 
 
 @njit(parallel=True, cache=True)
 def spring_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks, law,
                   tensile_force, yield_deformation, cohesion, tan_friction, tan_residual,
-                  crack_width_max, opening, plastic_n, plastic_s, failed,
+                  crack_width_max, slip_max, opening, plastic_n, plastic_s, failed,
                   force_n, force_s, delta_n, delta_s, edge_force, spring_work):
     """Update every edge's two integration points from the body displacements (n_bodies, 3).
 
@@ -93,8 +94,8 @@ def spring_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks
             offset_before = plastic_n[p]
             fn, fs = _point_force(dn, ds, kind, kn[e], ks[e], tensile_force[e],
                                   yield_deformation[e], cohesion[e], tan_friction[e],
-                                  tan_residual[e], crack_width_max, opening, plastic_n,
-                                  plastic_s, failed, p)
+                                  tan_residual[e], crack_width_max, slip_max, opening,
+                                  plastic_n, plastic_s, failed, p)
             # Trapezoidal work, split where the normal force changes slope at zero elastic
             # deformation (contact lift-off, crack closure): exact for piecewise-linear
             # laws, so chatter of a contact does not pollute the energy balance.
@@ -185,7 +186,7 @@ def relax(max_steps, ramp_steps, plate_step, top, tolerance, check_every,
           energy_limit_factor,
           # network
           body_a, body_b, lever_a, lever_b, normal, kn, ks, law, tensile_force,
-          yield_deformation, cohesion, tan_friction, tan_residual, crack_width_max,
+          yield_deformation, cohesion, tan_friction, tan_residual, crack_width_max, slip_max,
           offsets, edge_index, is_b, free, mass, lever, damping, dt,
           # state (in/out)
           displacement, velocity, body_force, opening, plastic_n, plastic_s, failed,
@@ -206,8 +207,8 @@ def relax(max_steps, ramp_steps, plate_step, top, tolerance, check_every,
             displacement[top, 1] -= plate_step
         spring_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks, law,
                       tensile_force, yield_deformation, cohesion, tan_friction,
-                      tan_residual, crack_width_max, opening, plastic_n, plastic_s, failed,
-                      force_n, force_s, delta_n, delta_s, edge_force, spring_work)
+                      tan_residual, crack_width_max, slip_max, opening, plastic_n, plastic_s,
+                      failed, force_n, force_s, delta_n, delta_s, edge_force, spring_work)
         gather_and_integrate(edge_force, offsets, edge_index, is_b, free, mass, lever,
                              damping, dt, displacement, velocity, body_force, residual_sq,
                              damping_work, kinetic)

@@ -19,9 +19,10 @@ Rules (each tested on a single spring in tests/mechanics/test_laws.py):
   * Compression: linear to δ_cmax, perfectly plastic beyond; unloading is elastic (kn)
     from the plastic offset δp. A closed crack carries compression with the full kn.
   * Shear: elastic ks; capacity (Mohr–Coulomb) c_eff + tan φ · max(−Fn, 0). The cohesion
-    decays with the tensile damage (c_eff = c·F_env(κ)/F_tmax) and is lost at a shear
-    failure, after which only residual friction (φ_res) remains and the spring carries no
-    tension. Slip beyond the capacity is plastic.
+    decays with the tensile damage (c_eff = c·F_env(κ)/F_tmax) and linearly with the
+    plastic slip (to zero at slip_max); then the spring has failed in shear: only residual
+    friction (φ_res) remains and it carries no tension. Slip beyond the capacity is
+    plastic (friction work is dissipated).
   * Elastic springs (inside aggregates) never crack or yield.
   * Plate contact: compression only; shear bonded (elastic) or Coulomb friction μ·|Fn|.
 """
@@ -76,29 +77,31 @@ def softening_normal(delta_n, kn, tensile_force, yield_deformation, crack_width_
 
 @njit(cache=True, inline="always")
 def mohr_coulomb_shear(delta_s, ks, normal_force, cohesion, tan_friction, tan_residual,
-                       tension_ratio, plastic_s, failed):
-    """Shear force with a Mohr–Coulomb cap.
+                       tension_ratio, slip_max, plastic_s, failed):
+    """Shear force with a Mohr–Coulomb cap and slip-softening cohesion.
 
-    tension_ratio = F_env(κ)/F_tmax in [0, 1] scales the cohesion with tensile damage.
-    Returns (Fs, plastic_s, failed).
+    The cohesion scales with the tensile damage (tension_ratio = F_env(κ)/F_tmax in [0, 1])
+    and decays linearly with the plastic slip, to zero at |slip| = slip_max; then the
+    spring is failed in shear and keeps only residual friction. Returns
+    (Fs, plastic_s, failed).
     """
-    if failed & FAILED_SHEAR:
-        capacity_cohesion = 0.0
-        tan_phi = tan_residual
-    else:
-        capacity_cohesion = cohesion * tension_ratio
-        tan_phi = tan_friction if tension_ratio > 0.0 else tan_residual
     compression = -normal_force if normal_force < 0.0 else 0.0
-    capacity = capacity_cohesion + tan_phi * compression
     force = ks * (delta_s - plastic_s)
+    if failed & FAILED_SHEAR:
+        capacity = tan_residual * compression
+    else:
+        slip_left = 1.0 - abs(plastic_s) / slip_max
+        if slip_left < 0.0:
+            slip_left = 0.0
+        tan_phi = tan_friction if tension_ratio > 0.0 else tan_residual
+        capacity = cohesion * tension_ratio * slip_left + tan_phi * compression
     if abs(force) > capacity:
         sign = 1.0 if force > 0.0 else -1.0
-        if capacity_cohesion > 0.0:
-            # Cohesion is exhausted: from now on only residual friction.
-            failed |= FAILED_SHEAR
-            capacity = tan_residual * compression
         plastic_s = delta_s - sign * capacity / ks
         force = sign * capacity
+        if not (failed & FAILED_SHEAR) and abs(plastic_s) >= slip_max:
+            # Cohesion is exhausted: from now on only residual friction.
+            failed |= FAILED_SHEAR
     return force, plastic_s, failed
 
 

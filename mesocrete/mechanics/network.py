@@ -64,6 +64,7 @@ class Network:
     tan_friction: np.ndarray   # (n_edges,) tan φ (plate contacts: μ)
     tan_residual: np.ndarray   # (n_edges,) tan φ_res
     crack_width_max: float     # mm
+    slip_max: float            # shear slip that exhausts the cohesion, mm
 
     # --- per integration point (2 per edge) ---
     point: np.ndarray          # (n_springs, 2) location, mm
@@ -198,7 +199,8 @@ def build_network(mesh: Mesh, spec: SpecimenSpec) -> Network:
         real_mass=real_mass, free=free, body_a=body_a, body_b=body_b, normal=normal,
         kn=kn, ks=ks, law=law, tensile_force=tensile_force,
         yield_deformation=yield_deformation, cohesion=cohesion, tan_friction=tan_friction,
-        tan_residual=tan_residual, crack_width_max=m.crack_width_max_mm, point=point,
+        tan_residual=tan_residual, crack_width_max=m.crack_width_max_mm,
+        slip_max=m.shear_slip_max_mm, point=point,
         lever_a=lever_a, lever_b=lever_b, body_edge_offsets=offsets,
         body_edge_index=index, body_edge_is_b=is_b)
 

@@ -108,7 +108,7 @@ def relax(network: Network, state: SolverState, timestep: TimeStep, *, max_steps
         energy_limit_factor,
         n.body_a, n.body_b, n.lever_a, n.lever_b, n.normal, n.kn, n.ks, n.law,
         n.tensile_force, n.yield_deformation, n.cohesion, n.tan_friction, n.tan_residual,
-        n.crack_width_max, n.body_edge_offsets, n.body_edge_index, n.body_edge_is_b,
+        n.crack_width_max, n.slip_max, n.body_edge_offsets, n.body_edge_index, n.body_edge_is_b,
         n.free, timestep.mass, n.lever, damping, timestep.dt,
         s.displacement, s.velocity, s.body_force, s.opening, s.plastic_n, s.plastic_s,
         s.failed, s.force_n, s.force_s, s.delta_n, s.delta_s, s.edge_force, s.spring_work,
