@@ -1,0 +1,61 @@
+// The REST API of the backend (/api, see /docs). Every call returns parsed JSON or
+// throws an ApiError carrying the HTTP status and the server's `detail`.
+
+export class ApiError extends Error {
+  constructor(status, detail, url) {
+    super(typeof detail === "string" ? detail : `HTTP ${status} from ${url}`);
+    this.status = status;
+    this.detail = detail; // a string, or FastAPI's list of {loc, msg, type} for a 422
+    this.url = url;
+  }
+}
+
+async function request(url, options = {}) {
+  let response;
+  try {
+    response = await fetch(url, { headers: { Accept: "application/json" }, ...options });
+  } catch (error) {
+    throw new ApiError(0, `The server cannot be reached (${error.message})`, url);
+  }
+  const text = await response.text();
+  let body = null;
+  if (text) {
+    try { body = JSON.parse(text); } catch { body = text; }
+  }
+  if (!response.ok) {
+    const detail = body && typeof body === "object" && "detail" in body ? body.detail : body;
+    throw new ApiError(response.status, detail || response.statusText, url);
+  }
+  return body;
+}
+
+function query(params) {
+  const search = new URLSearchParams();
+  for (const [key, value] of Object.entries(params)) {
+    if (value === undefined || value === null || value === "") continue;
+    if (Array.isArray(value)) value.forEach((v) => search.append(key, v));
+    else search.append(key, value);
+  }
+  const text = search.toString();
+  return text ? `?${text}` : "";
+}
+
+export const api = {
+  openapi: () => request("/openapi.json"),
+  health: () => request("/api/health"),
+  presets: () => request("/api/presets"),
+  preset: (name) => request(`/api/presets/${encodeURIComponent(name)}`),
+  submit: (body) => request("/api/simulations", {
+    method: "POST",
+    headers: { "Content-Type": "application/json", Accept: "application/json" },
+    body: JSON.stringify(body),
+  }),
+  runs: (params = {}) => request(`/api/simulations${query(params)}`),
+  run: (id) => request(`/api/simulations/${encodeURIComponent(id)}`),
+  cancel: (id) => request(`/api/simulations/${encodeURIComponent(id)}/cancel`, { method: "POST" }),
+  mesh: (id) => request(`/api/simulations/${encodeURIComponent(id)}/mesh`),
+  curve: (id) => request(`/api/simulations/${encodeURIComponent(id)}/curve`),
+  frames: (id) => request(`/api/simulations/${encodeURIComponent(id)}/frames`),
+  frame: (id, index) => request(`/api/simulations/${encodeURIComponent(id)}/frames/${index}`),
+  exportUrl: (id, params) => `/api/simulations/${encodeURIComponent(id)}/export${query(params)}`,
+};

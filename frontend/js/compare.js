@@ -1,0 +1,72 @@
+// Compare: stress-strain curves of the selected runs overlaid with the paper's reference
+// points (C1, C2 strength and strain at peak; reference RBSM and DEM peak strains), and a
+// table of their summaries.
+
+import { api } from "./api.js";
+import { plotComparison, plotlyReady } from "./curve_plot.js";
+import { el, errorText, fixed, number, size } from "./format.js";
+import { PAPER_REFERENCE } from "./paper.js";
+import * as selection from "./selection.js";
+
+export async function mount(container, { params }) {
+  const fromHash = (params.get("ids") || "").split(",").map((s) => s.trim()).filter(Boolean);
+  const ids = fromHash.length ? fromHash : selection.selected();
+  if (fromHash.length) selection.setSelected(fromHash);
+  container.append(el("h1", { text: "Compare runs" }));
+  const message = el("p", { class: "status-line", role: "status", id: "compare-message" });
+  container.append(message);
+  if (!ids.length) {
+    message.replaceChildren("No runs selected. Tick runs on the ", el("a", { href: "#/runs", text: "Runs page" }), " and choose “Compare selected”.");
+    return;
+  }
+  message.textContent = `Loading ${ids.length} run${ids.length > 1 ? "s" : ""} …`;
+  const loaded = await Promise.all(ids.map(async (id) => {
+    try {
+      const run = await api.run(id);
+      if (run.status !== "finished") return { id, run, problem: `status ${run.status}` };
+      return { id, run, curve: await api.curve(id) };
+    } catch (error) {
+      return { id, problem: errorText(error) };
+    }
+  }));
+  if (!container.isConnected) return;
+  const ok = loaded.filter((x) => x.curve);
+  const problems = loaded.filter((x) => !x.curve);
+  message.textContent = `${ok.length} run${ok.length === 1 ? "" : "s"} compared` +
+    (problems.length ? `; left out: ${problems.map((p) => `${p.run ? p.run.name || p.id : p.id} (${p.problem})`).join(", ")}` : ".");
+
+  const plot = el("div", { id: "compare-plot", class: "curve-plot wide", role: "img",
+                           "aria-label": "Stress-strain curves of the selected runs with the paper's reference points" });
+  const label = (x, i) => `${i + 1}. ${x.run.name || x.run.spec.name || x.id.slice(0, 8)}`;
+  const series = ok.map((x, i) => ({ label: label(x, i), curve: x.curve }));
+  container.append(plot);
+  if (plotlyReady()) await plotComparison(plot, series);
+  else plot.append(el("p", { class: "error", text: "plotly.js is not available at /vendor/plotly.min.js (run scripts/vendor-plotly.sh)." }));
+
+  const runRows = ok.map((x, i) => {
+    const s = x.run.summary || {};
+    const remove = el("button", { type: "button", class: "icon", "aria-label": `Remove ${label(x, i)} from the comparison`, text: "×",
+      onclick: () => { const rest = ids.filter((id) => id !== x.id); selection.setSelected(rest); location.hash = `#/compare?ids=${rest.join(",")}`; } });
+    return el("tr", { "data-id": x.id },
+      el("td", {}, el("a", { href: `#/run/${x.id}`, text: label(x, i) })),
+      el("td", { text: x.run.preset || "–" }), el("td", { text: size(x.run.spec) }),
+      el("td", { class: "num", text: fixed(s.peak_stress_mpa, 2) }), el("td", { class: "num", text: number(s.strain_at_peak, 4) }),
+      el("td", { class: "num", text: number(s.initial_modulus_mpa, 5) }), el("td", { class: "num", text: number(s.poisson_ratio, 3) }),
+      el("td", { class: "num", text: s.n_cells != null ? s.n_cells.toLocaleString() : "–" }),
+      el("td", { class: "num", text: s.n_aggregates != null ? String(s.n_aggregates) : "–" }),
+      el("td", { class: "num", text: number(s.wall_time_s, 3) }), el("td", {}, remove));
+  });
+  const reference = (name, stress, strain) => el("tr", { class: "reference" },
+    el("td", { text: name }), el("td", { text: "" }), el("td", { text: "" }),
+    el("td", { class: "num", text: stress == null ? "–" : fixed(stress, 2) }), el("td", { class: "num", text: number(strain, 4) }),
+    el("td", { text: "" }), el("td", { text: "" }), el("td", { text: "" }), el("td", { text: "" }), el("td", { text: "" }), el("td", { text: "" }));
+  const referenceRows = [
+    ...PAPER_REFERENCE.points.map((p) => reference(`Paper, ${p.preset} (proposed model)`, p.stress_mpa, p.strain)),
+    ...PAPER_REFERENCE.peakStrains.map((p) => reference(`Paper, ${p.label}`, null, p.strain)),
+  ];
+  container.append(el("h2", { text: "Summaries" }),
+    el("table", { class: "compare-table", id: "compare-table" },
+      el("thead", {}, el("tr", {}, ["Run", "Preset", "Size", "Peak stress (MPa)", "Strain at peak (−)", "E (MPa)", "ν (−)", "Cells", "Aggregates", "Wall time (s)", "Remove"]
+        .map((t) => el("th", { scope: "col", text: t })))),
+      el("tbody", {}, runRows), el("tbody", { class: "references" }, referenceRows)));
+}

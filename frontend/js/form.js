@@ -1,0 +1,380 @@
+// New simulation: a form generated from the SpecimenSpec JSON schema (OpenAPI), filled
+// from a preset, a past run or the defaults; a live sketch; the API's 422 messages shown
+// next to their fields; on success, the run's page.
+
+import { api, ApiError } from "./api.js";
+import { el, errorText, number } from "./format.js";
+import { boundsOf, defaultsOf, effective, labelOf, unitOf } from "./schema.js";
+import { drawSketch } from "./sketch.js";
+
+let uid = 0;
+const idFor = (path) => `f-${path.replace(/[^A-Za-z0-9]+/g, "-")}-${++uid}`;
+
+class SpecForm {
+  constructor(components) {
+    this.components = components;
+    this.schema = components.SpecimenSpec;
+    this.fields = new Map();   // path -> {input, schema, error, row}
+    this.groups = new Map();   // path -> {error, node}  (objects and arrays)
+    this.arrays = new Map();   // path -> {schema, body, add}
+    this.onChange = () => {};
+  }
+
+  render() {
+    const root = el("div", { class: "spec-fields" });
+    this.renderObject(this.schema, "spec", root, "Specimen", true);
+    return root;
+  }
+
+  errorSlot(path) {
+    return el("p", { class: "field-error", id: idFor(`${path}-error`), role: "alert", hidden: true, "data-error-for": path });
+  }
+
+  renderObject(schema, path, parent, title, isRoot = false) {
+    const s = effective(schema, this.components);
+    const error = this.errorSlot(path);
+    const node = isRoot ? el("div", { class: "spec-root", "data-path": path })
+                        : el("fieldset", { class: "group", "data-path": path },
+                             el("legend", { text: title }));
+    if (s.description && !isRoot) node.append(el("p", { class: "group-help", text: s.description }));
+    node.append(error);
+    this.groups.set(path, { error, node });
+    // The root's own plain fields (the label) get a fieldset of their own.
+    const leaves = isRoot ? el("fieldset", { class: "group" }, el("legend", { text: title })) : node;
+    if (isRoot) node.append(leaves);
+    for (const [key, property] of Object.entries(s.properties || {})) {
+      const child = effective(property, this.components);
+      const childPath = `${path}.${key}`;
+      if (child.type === "object" && child.properties) this.renderObject(property, childPath, node, labelOf(key));
+      else if (child.type === "array" && child.items) this.renderArray(child, childPath, node, key);
+      else leaves.append(this.renderField(child, childPath, key));
+    }
+    parent.append(node);
+  }
+
+  renderField(schema, path, key) {
+    const id = idFor(path);
+    const unit = unitOf(schema.description, key);
+    const error = this.errorSlot(path);
+    const helpId = `${id}-help`;
+    const help = [schema.description || ""];
+    if (schema.default !== undefined && schema.default !== null) help.push(`Default: ${JSON.stringify(schema.default)}.`);
+    else if (schema.nullable) help.push("Default: empty.");
+    const bounds = boundsOf(schema);
+    if (bounds) help.push(`Allowed: ${bounds}.`);
+    let input;
+    if (schema.type === "boolean") {
+      input = el("input", { type: "checkbox", id, name: path });
+    } else if (schema.enum) {
+      input = el("select", { id, name: path }, schema.enum.map((v) => el("option", { value: v, text: v })));
+    } else if (schema.type === "number" || schema.type === "integer") {
+      input = el("input", { type: "number", id, name: path, step: schema.type === "integer" ? "1" : "any",
+                            inputmode: schema.type === "integer" ? "numeric" : "decimal",
+                            placeholder: schema.default !== undefined && schema.default !== null ? String(schema.default) : (schema.nullable ? "empty" : "") });
+    } else {
+      input = el("input", { type: "text", id, name: path, maxlength: schema.maxLength, placeholder: schema.nullable ? "empty" : "" });
+    }
+    input.setAttribute("aria-describedby", `${helpId} ${error.id}`);
+    input.addEventListener("input", () => this.changed(path));
+    input.addEventListener("change", () => this.changed(path));
+    const label = el("label", { for: id }, labelOf(key), unit ? el("span", { class: "unit", text: ` (${unit})` }) : null);
+    const row = el("div", { class: schema.type === "boolean" ? "field field-check" : "field", "data-path": path },
+      label, input, el("p", { class: "help", id: helpId, text: help.filter(Boolean).join(" ") }), error);
+    this.fields.set(path, { input, schema, error, row });
+    return row;
+  }
+
+  renderArray(schema, path, parent, key) {
+    const item = effective(schema.items, this.components);
+    const columns = Object.entries(item.properties || {});
+    const error = this.errorSlot(path);
+    const body = el("tbody");
+    const table = el("table", { class: "array-table" },
+      el("caption", { class: "visually-hidden", text: labelOf(key) }),
+      el("thead", {}, el("tr", {}, columns.map(([k, p]) => {
+        const unit = unitOf(effective(p, this.components).description, k);
+        return el("th", { scope: "col", text: `${labelOf(k)}${unit ? ` (${unit})` : ""}` });
+      }), el("th", { scope: "col", text: "Remove" }))),
+      body);
+    const add = el("button", { type: "button", class: "secondary", text: `Add a ${labelOf(key).toLowerCase()} row`,
+                               onclick: () => { this.addRow(path, {}); this.changed(path); } });
+    const node = el("fieldset", { class: "group array", "data-path": path }, el("legend", { text: labelOf(key) }),
+      el("p", { class: "group-help", text: schema.description || "" }), error, table, add);
+    this.groups.set(path, { error, node });
+    this.arrays.set(path, { item, columns, body });
+    parent.append(node);
+  }
+
+  addRow(path, values) {
+    const { columns, body } = this.arrays.get(path);
+    const index = body.children.length;
+    const row = el("tr", { "data-path": `${path}.${index}` });
+    for (const [key, property] of columns) {
+      const schema = effective(property, this.components);
+      const cellPath = `${path}.${index}.${key}`;
+      const id = idFor(cellPath);
+      const unit = unitOf(schema.description, key);
+      const error = this.errorSlot(cellPath);
+      const input = el("input", { type: "number", step: "any", id, name: cellPath,
+                                  "aria-label": `${labelOf(key)}${unit ? ` (${unit})` : ""}, row ${index + 1}`,
+                                  "aria-describedby": error.id });
+      if (values[key] !== undefined && values[key] !== null) input.value = values[key];
+      input.addEventListener("input", () => this.changed(cellPath));
+      this.fields.set(cellPath, { input, schema, error, row });
+      row.append(el("td", {}, input, error));
+    }
+    row.append(el("td", {}, el("button", { type: "button", class: "icon", "aria-label": `Remove row ${index + 1}`, text: "×",
+                                           onclick: () => this.removeRow(path, row) })));
+    body.append(row);
+  }
+
+  removeRow(path, row) {
+    const values = this.readArray(path).filter((_, i) => i !== [...row.parentNode.children].indexOf(row));
+    this.setArray(path, values);
+    this.changed(path);
+  }
+
+  setArray(path, values) {
+    const { body } = this.arrays.get(path);
+    for (const key of [...this.fields.keys()]) if (key.startsWith(`${path}.`)) this.fields.delete(key);
+    body.replaceChildren();
+    (values || []).forEach((v) => this.addRow(path, v));
+  }
+
+  readArray(path) {
+    const { columns, body } = this.arrays.get(path);
+    return [...body.children].map((_, index) => Object.fromEntries(columns.map(([key]) =>
+      [key, this.read(`${path}.${index}.${key}`)])));
+  }
+
+  read(path) {
+    const { input, schema } = this.fields.get(path);
+    if (schema.type === "boolean") return input.checked;
+    if (input.tagName === "SELECT") return input.value;
+    const text = input.value.trim();
+    if (schema.type === "number" || schema.type === "integer") {
+      if (text === "") return schema.nullable ? null : (input.validity.badInput ? "not a number" : null);
+      return Number(text);
+    }
+    return text === "" && schema.nullable ? null : text;
+  }
+
+  write(path, value) {
+    const { input, schema } = this.fields.get(path);
+    if (schema.type === "boolean") input.checked = Boolean(value);
+    else input.value = value === null || value === undefined ? "" : String(value);
+  }
+
+  // The spec as JSON, in the schema's shape.
+  collect(schema = this.schema, path = "spec") {
+    const s = effective(schema, this.components);
+    const out = {};
+    for (const [key, property] of Object.entries(s.properties || {})) {
+      const child = effective(property, this.components);
+      const childPath = `${path}.${key}`;
+      if (child.type === "object" && child.properties) out[key] = this.collect(property, childPath);
+      else if (this.arrays.has(childPath)) out[key] = this.readArray(childPath);
+      else if (this.fields.has(childPath)) out[key] = this.read(childPath);
+    }
+    return out;
+  }
+
+  // Fill every field from a (partial) spec; missing values take the schema defaults.
+  fill(spec) {
+    const defaults = defaultsOf(this.schema, this.components);
+    const merged = deepMerge(defaults, spec || {});
+    const walk = (schema, path, value) => {
+      const s = effective(schema, this.components);
+      for (const [key, property] of Object.entries(s.properties || {})) {
+        const child = effective(property, this.components);
+        const childPath = `${path}.${key}`;
+        const v = value ? value[key] : undefined;
+        if (child.type === "object" && child.properties) walk(property, childPath, v);
+        else if (this.arrays.has(childPath)) this.setArray(childPath, v);
+        else if (this.fields.has(childPath)) this.write(childPath, v);
+      }
+    };
+    walk(this.schema, "spec", merged);
+    this.clearErrors();
+    this.onChange();
+  }
+
+  changed(path) {
+    const target = this.fields.get(path) || this.groups.get(path);
+    if (target) this.setError(path, null);
+    this.onChange();
+  }
+
+  clearErrors() {
+    for (const path of [...this.fields.keys(), ...this.groups.keys()]) this.setError(path, null);
+  }
+
+  setError(path, message) {
+    const target = this.fields.get(path) || this.groups.get(path);
+    if (!target) return;
+    target.error.hidden = !message;
+    target.error.textContent = message || "";
+    if (target.input) {
+      if (message) target.input.setAttribute("aria-invalid", "true");
+      else target.input.removeAttribute("aria-invalid");
+    }
+    const holder = target.row || target.node;
+    if (holder) holder.classList.toggle("has-error", Boolean(message));
+  }
+
+  // FastAPI 422 detail -> messages next to the fields (the nearest known ancestor for
+  // object-level checks). Returns the messages that found no place.
+  showErrors(detail, prefix = "body") {
+    this.clearErrors();
+    const unplaced = [];
+    let first = null;
+    const messages = new Map();
+    for (const item of detail) {
+      const loc = (item.loc || []).slice(item.loc && item.loc[0] === prefix ? 1 : 0).map(String);
+      const message = String(item.msg || "invalid").replace(/^Value error, /, "");
+      let path = loc.join(".");
+      while (path && !this.fields.has(path) && !this.groups.has(path)) path = path.split(".").slice(0, -1).join(".");
+      if (!path) { unplaced.push({ loc, message }); continue; }
+      messages.set(path, messages.has(path) ? `${messages.get(path)}; ${message}` : message);
+    }
+    for (const [path, message] of messages) {
+      this.setError(path, message);
+      const target = this.fields.get(path) || this.groups.get(path);
+      if (!first) first = target;
+    }
+    if (first) {
+      (first.input || first.node).scrollIntoView({ block: "center" });
+      if (first.input) first.input.focus({ preventScroll: true });
+    }
+    return unplaced;
+  }
+}
+
+function deepMerge(base, override) {
+  if (Array.isArray(override) || typeof override !== "object" || override === null) return override === undefined ? base : override;
+  const out = { ...(typeof base === "object" && base && !Array.isArray(base) ? base : {}) };
+  for (const [k, v] of Object.entries(override)) out[k] = deepMerge(out[k], v);
+  return out;
+}
+
+export async function mount(container, { params }) {
+  container.append(el("h1", { text: "New simulation" }));
+  const status = el("p", { class: "status-line", role: "status", text: "Loading the specimen schema …" });
+  container.append(status);
+  let openapi, presets;
+  try {
+    [openapi, presets] = await Promise.all([api.openapi(), api.presets()]);
+  } catch (error) {
+    status.textContent = `Could not load the schema: ${errorText(error)}`;
+    status.classList.add("error");
+    return;
+  }
+  if (!container.isConnected) return;
+  status.textContent = "";
+  const components = openapi.components.schemas;
+  const form = new SpecForm(components);
+  const runCreate = components.RunCreate.properties;
+
+  const presetSelect = el("select", { id: "preset", name: "preset" },
+    el("option", { value: "", text: "Blank (schema defaults)" }),
+    presets.data.map((p) => el("option", { value: p.name, text: `${p.name}: ${p.width_mm} × ${p.height_mm} mm — ${p.description}` })));
+  const runName = el("input", { type: "text", id: "run-name", name: "name", maxlength: 200, placeholder: "the spec's name",
+                                "aria-describedby": "run-name-help" });
+  const runTags = el("input", { type: "text", id: "run-tags", name: "tags", placeholder: "study-a, aspect ratio",
+                                "aria-describedby": "run-tags-help" });
+  const nameError = form.errorSlot("name");
+  const tagsError = form.errorSlot("tags");
+  form.fields.set("name", { input: runName, schema: { type: "string" }, error: nameError });
+  form.fields.set("tags", { input: runTags, schema: { type: "string" }, error: tagsError });
+  const topError = el("div", { class: "form-error", role: "alert", hidden: true, id: "form-error" });
+  const submit = el("button", { type: "submit", class: "primary", id: "submit", text: "Submit simulation" });
+  const sketch = el("div", { class: "sketch", id: "sketch" });
+  const sketchNote = el("p", { class: "sketch-caption", id: "sketch-caption" });
+
+  const htmlForm = el("form", { class: "spec-form", novalidate: true, "aria-label": "Specimen specification" },
+    el("fieldset", { class: "group start" }, el("legend", { text: "Start from" }),
+      el("div", { class: "field" }, el("label", { for: "preset", text: "Preset" }), presetSelect,
+        el("p", { class: "help", text: "The paper's specimens C1–C5 (Table 2). Choosing one fills every field below." }))),
+    el("fieldset", { class: "group" }, el("legend", { text: "Run" }),
+      el("div", { class: "field" }, el("label", { for: "run-name", text: "Run name" }), runName,
+        el("p", { class: "help", id: "run-name-help", text: runCreate.name.description }), nameError),
+      el("div", { class: "field" }, el("label", { for: "run-tags", text: "Tags" }), runTags,
+        el("p", { class: "help", id: "run-tags-help", text: `Comma-separated. ${runCreate.tags.description}` }), tagsError)),
+    form.render(),
+    topError,
+    el("div", { class: "actions" }, submit));
+
+  container.append(el("div", { class: "form-layout" }, htmlForm,
+    el("aside", { class: "sketch-panel", "aria-label": "Geometry sketch" },
+      el("h2", { text: "Geometry (to scale)" }), sketch, sketchNote)));
+
+  form.onChange = () => {
+    const spec = form.collect();
+    const info = drawSketch(sketch, spec);
+    const parts = [];
+    if (info.valid) {
+      if (info.cells) parts.push(`about ${info.cells.toLocaleString()} cells of ${number(info.cell)} mm`);
+      parts.push(info.largest ? `largest aggregate Ø ${number(info.largest)} mm` : "no aggregates");
+      if (info.tooLarge) parts.push("the largest aggregate does not fit the smaller side");
+    }
+    sketchNote.textContent = parts.join(" · ");
+    sketchNote.classList.toggle("warning", Boolean(info.tooLarge));
+  };
+
+  async function loadPreset(name) {
+    if (!name) { form.fill({}); return; }
+    const preset = await api.preset(name);
+    form.fill(preset.spec);
+  }
+  presetSelect.addEventListener("change", () => loadPreset(presetSelect.value).catch((e) => showTop(errorText(e))));
+
+  function showTop(message) {
+    topError.hidden = !message;
+    topError.textContent = message || "";
+  }
+
+  htmlForm.addEventListener("submit", async (event) => {
+    event.preventDefault();
+    showTop("");
+    const body = { spec: form.collect() };
+    if (runName.value.trim()) body.name = runName.value.trim();
+    const tags = runTags.value.split(",").map((t) => t.trim()).filter(Boolean);
+    if (tags.length) body.tags = tags;
+    submit.disabled = true;
+    submit.textContent = "Submitting …";
+    try {
+      const answer = await api.submit(body);
+      location.hash = `#/run/${answer.id}${answer.cached ? "?cached=1" : ""}`;
+    } catch (error) {
+      if (error instanceof ApiError && error.status === 422 && Array.isArray(error.detail)) {
+        const unplaced = form.showErrors(error.detail);
+        const count = error.detail.length;
+        showTop(`The specimen was not accepted: ${count} problem${count > 1 ? "s" : ""} marked below.` +
+                (unplaced.length ? ` ${unplaced.map((u) => `${u.loc.join(".")}: ${u.message}`).join("; ")}` : ""));
+      } else {
+        showTop(`Submission failed: ${errorText(error)}`);
+      }
+    } finally {
+      submit.disabled = false;
+      submit.textContent = "Submit simulation";
+    }
+  });
+
+  const fromRun = params.get("from");
+  const presetName = params.get("preset");
+  try {
+    if (fromRun) {
+      const run = await api.run(fromRun);
+      form.fill(run.spec);
+      runName.value = run.name ? `${run.name} (copy)` : "";
+    } else if (presetName) {
+      presetSelect.value = presetName.toUpperCase();
+      await loadPreset(presetSelect.value);
+    } else {
+      form.fill({});
+    }
+  } catch (error) {
+    showTop(errorText(error));
+    form.fill({});
+  }
+}

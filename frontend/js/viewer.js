@@ -1,0 +1,316 @@
+// Run viewer: status and live progress (polling) for queued/running runs; the error of a
+// failed run; for a finished run the mesh with crack evolution (frame slider, play),
+// the stress-strain curve with the current frame, the summary, the spec and downloads.
+
+import { api } from "./api.js";
+import { renderColorbar } from "./colorbar.js";
+import { moveMarker, onCurveClick, plotRunCurve, plotlyReady } from "./curve_plot.js";
+import { date, duration, el, errorText, fixed, number, size } from "./format.js";
+import { AGGREGATE_COLORS, MeshCanvas, MORTAR_COLOR } from "./mesh_canvas.js";
+
+const POLL_MS = 1000;
+const PLAY_MS = 300;
+
+const SUMMARY_ROWS = [
+  ["peak_stress_mpa", "Peak stress", "MPa"], ["strain_at_peak", "Strain at peak", "−"],
+  ["initial_modulus_mpa", "Initial modulus E", "MPa"], ["poisson_ratio", "Poisson's ratio ν (macroscopic)", "−"],
+  ["final_strain", "Final strain", "−"], ["final_stress_mpa", "Final stress", "MPa"],
+  ["n_cells", "Cells", ""], ["n_facets", "Facets", ""], ["n_springs", "Springs", ""], ["n_aggregates", "Aggregates", ""],
+  ["aggregate_area_fraction", "Aggregate area fraction (achieved)", "−"],
+  ["target_aggregate_area_fraction", "Aggregate area fraction (target)", "−"],
+  ["n_increments", "Load increments", ""], ["steps", "Steps", ""], ["unconverged_increments", "Unconverged increments", ""],
+  ["wall_time_s", "Wall time", "s"], ["mesh_time_s", "Mesh time", "s"], ["solve_time_s", "Solve time", "s"],
+  ["spring_updates_per_s", "Spring updates per second", "1/s"], ["energy_balance_error", "Energy balance error", "−"],
+  ["deliver", "Delivered", ""], ["seed", "Seed", ""], ["version", "Solver version", ""], ["spec_hash", "Spec hash", ""],
+];
+
+export async function mount(container, { arg: id, params }) {
+  let stopped = false;
+  let timer = null;
+  let viewer = null;
+  const stop = () => { stopped = true; clearTimeout(timer); if (viewer) viewer.destroy(); };
+
+  const heading = el("h1", { text: "Run" });
+  const meta = el("p", { class: "run-meta" });
+  const statusBox = el("section", { class: "run-status", "aria-label": "Status" });
+  const body = el("div", { class: "run-body" });
+  container.append(heading, meta, statusBox, body);
+  if (params.get("cached")) container.insertBefore(el("p", { class: "note", text: "An identical specimen had already been run by this solver version: this is the archived run." }), statusBox);
+
+  let shown = null;
+  async function refresh() {
+    if (stopped || !container.isConnected) return;
+    let run;
+    try {
+      run = await api.run(id);
+    } catch (error) {
+      statusBox.replaceChildren(el("p", { class: "error", role: "alert", text: `Could not load run ${id}: ${errorText(error)}` }));
+      if (error.status !== 404) timer = setTimeout(refresh, POLL_MS * 3);
+      return;
+    }
+    if (stopped) return;
+    heading.textContent = run.name || run.spec.name || `Run ${run.id.slice(0, 8)}`;
+    meta.replaceChildren(...[
+      el("span", { text: `${size(run.spec)}` }), " · ",
+      el("span", { text: run.preset ? `preset ${run.preset}` : "no preset" }), " · ",
+      el("span", { text: `submitted ${date(run.created_at)}` }), " · ",
+      el("code", { text: run.id }),
+      run.tags.length ? [" · ", el("span", { text: `tags: ${run.tags.join(", ")}` })] : null,
+      " · ", el("a", { href: `#/new?from=${encodeURIComponent(run.id)}`, text: "Edit as new simulation" })].flat().filter(Boolean));
+    renderStatus(statusBox, run, () => refresh());
+    if (run.status === "queued" || run.status === "running") {
+      timer = setTimeout(refresh, POLL_MS);
+    } else if (shown !== run.status) {
+      shown = run.status;
+      if (run.status === "finished") {
+        viewer = await showResults(body, run);
+      } else {
+        body.replaceChildren(specSection(run));
+      }
+    }
+  }
+  await refresh();
+  return stop;
+}
+
+function renderStatus(box, run, refresh) {
+  box.dataset.status = run.status;
+  const badge = el("span", { class: `badge status-${run.status}`, id: "run-status", text: run.status });
+  const parts = [el("p", {}, "Status: ", badge, run.worker_name ? ` on ${run.worker_name}` : "")];
+  if (run.status === "queued" || run.status === "running") {
+    const p = run.progress;
+    const fraction = p ? p.fraction : 0;
+    parts.push(el("div", { class: "progress-row" },
+      el("progress", { id: "run-progress", max: "1", value: String(fraction || 0), "aria-label": "Run progress" }),
+      el("span", { class: "progress-text", id: "run-progress-text",
+        text: `${Math.round(100 * (fraction || 0))} %` + (p && p.eta_s != null ? ` · about ${duration(p.eta_s)} left` : "") +
+              (p && p.stage ? ` · ${p.stage}` : "") + (p && p.strain != null ? ` · ε = ${number(p.strain)}, σ = ${fixed(p.stress_mpa, 2)} MPa` : "") })));
+    if (run.status === "queued") parts.push(el("p", { class: "help", text: `Waiting for a worker. Estimated ${run.estimated_cells.toLocaleString()} cells, about ${duration(run.estimated_seconds)} of solver time.` }));
+    parts.push(el("button", { type: "button", class: "secondary", id: "cancel-run", text: "Cancel run",
+      onclick: async (event) => { event.target.disabled = true; try { await api.cancel(run.id); } catch (e) { alert(errorText(e)); } refresh(); } }));
+  }
+  if (run.status === "failed") {
+    parts.push(el("div", { class: "error-box", role: "alert", id: "run-error" },
+      el("strong", { text: "The run failed: " }), run.error || "no message recorded"));
+  }
+  if (run.status === "canceled") parts.push(el("p", { class: "note", text: run.error || "The run was canceled." }));
+  if (run.status_history && run.status_history.length) {
+    parts.push(el("details", { class: "history" }, el("summary", { text: "Status history" }),
+      el("ul", {}, run.status_history.map((h) => el("li", { text: `${date(h.at)}: ${h.status}${h.detail ? ` (${h.detail})` : ""}` })))));
+  }
+  box.replaceChildren(...parts);
+}
+
+function specSection(run) {
+  return el("details", { class: "spec-details" }, el("summary", { text: "Specimen spec (JSON)" }),
+    el("pre", { id: "run-spec", text: JSON.stringify(run.spec, null, 2) }));
+}
+
+function summarySection(run) {
+  const s = run.summary || {};
+  const rows = SUMMARY_ROWS.filter(([key]) => key in s).map(([key, label, unit]) => {
+    const value = s[key];
+    const text = typeof value === "number" ? (Number.isInteger(value) ? value.toLocaleString() : number(value, 4)) : String(value);
+    return el("tr", { "data-key": key }, el("th", { scope: "row", text: label }), el("td", { text }), el("td", { class: "unit", text: unit }));
+  });
+  const warnings = (s.warnings || []).map((w) => el("li", { text: w }));
+  return el("section", { class: "summary", "aria-labelledby": "summary-title" },
+    el("h2", { id: "summary-title", text: "Summary" }),
+    el("table", { class: "summary-table", id: "summary-table" }, el("tbody", {}, rows)),
+    warnings.length ? el("div", { class: "note" }, el("strong", { text: "Warnings" }), el("ul", {}, warnings)) : null);
+}
+
+async function showResults(body, run) {
+  body.replaceChildren(el("p", { class: "status-line", role: "status", text: "Loading the mesh, curve and frames …" }));
+  let mesh, curve, frames;
+  try {
+    [mesh, curve, frames] = await Promise.all([api.mesh(run.id), api.curve(run.id), api.frames(run.id)]);
+  } catch (error) {
+    body.replaceChildren(el("p", { class: "error", role: "alert", text: `Could not load the results: ${errorText(error)}` }), specSection(run));
+    return null;
+  }
+  frames = frames.data;
+  const viewer = new RunViewer(body, run, mesh, curve, frames);
+  window.mesocreteViewer = viewer; // for the browser tests and the console
+  await viewer.start();
+  return viewer;
+}
+
+class RunViewer {
+  constructor(body, run, mesh, curve, frames) {
+    this.run = run; this.mesh = mesh; this.curve = curve; this.frames = frames;
+    this.cache = new Map();
+    this.index = 0;
+    this.playing = null;
+    this.lastRedrawMs = null;
+    const n = frames.length;
+    const peak = frames.findIndex((f) => f.is_peak);
+
+    this.canvas = el("canvas", { id: "mesh-canvas", class: "mesh-canvas", tabindex: "0", role: "img",
+      "aria-label": `Mesh of ${mesh.n_cells} cells and ${mesh.n_facets} facets with the cracks of the current frame; arrow keys pan, + and − zoom, 0 resets` });
+    this.slider = el("input", { type: "range", id: "frame-slider", min: "0", max: String(Math.max(0, n - 1)), step: "1", value: "0",
+                                disabled: n === 0, "aria-describedby": "frame-label" });
+    this.playButton = el("button", { type: "button", id: "play", class: "primary", "aria-pressed": "false", disabled: n < 2, text: "Play" });
+    this.frameLabel = el("output", { id: "frame-label", for: "frame-slider", "aria-live": "polite" });
+    this.magnification = el("input", { type: "number", id: "magnification", min: "0", step: "any", value: "0" });
+    this.threshold = el("input", { type: "number", id: "crack-threshold", min: "0", step: "any", value: "1e-5" });
+    this.outlines = el("select", { id: "outlines" }, ["auto", "on", "off"].map((v) => el("option", { value: v, text: v })));
+    this.colorbar = el("div", { class: "colorbar", id: "colorbar" });
+    this.plot = el("div", { id: "curve-plot", class: "curve-plot", role: "img", "aria-label": "Stress-strain curve; click it to jump to the nearest frame" });
+    this.downloads = el("ul", { class: "downloads", id: "downloads" });
+
+    const legend = el("ul", { class: "legend", "aria-label": "Phases" },
+      el("li", {}, el("span", { class: "swatch", style: `background:${MORTAR_COLOR}` }), "mortar"),
+      mesh.n_aggregates > 0 ? el("li", {}, el("span", { class: "swatch multi", style: `background:linear-gradient(90deg,${AGGREGATE_COLORS.slice(0, 5).join(",")})` }), `aggregates (${mesh.n_aggregates}, one colour each)`) : null,
+      el("li", {}, el("span", { class: "swatch", style: "background:#5b6470" }), "loading plates"));
+
+    const zoomButtons = el("div", { class: "toolbar-group", role: "group", "aria-label": "Zoom" },
+      el("button", { type: "button", class: "icon", "aria-label": "Zoom in", text: "+", onclick: () => this.meshCanvas.zoomBy(1.25) }),
+      el("button", { type: "button", class: "icon", "aria-label": "Zoom out", text: "−", onclick: () => this.meshCanvas.zoomBy(0.8) }),
+      el("button", { type: "button", class: "secondary", text: "Reset view", onclick: () => this.meshCanvas.resetView() }));
+
+    body.replaceChildren(
+      el("div", { class: "viewer-grid" },
+        el("section", { class: "mesh-panel", "aria-labelledby": "mesh-title" },
+          el("h2", { id: "mesh-title", text: "Mesh and cracks" }),
+          el("div", { class: "toolbar" }, zoomButtons,
+            el("label", { for: "magnification" }, "Deformation ×"), this.magnification,
+            el("label", { for: "crack-threshold" }, "Show cracks from (mm)"), this.threshold,
+            el("label", { for: "outlines" }, "Cell outlines"), this.outlines),
+          el("div", { class: "canvas-wrap" }, this.canvas),
+          el("div", { class: "frame-controls" }, this.playButton,
+            el("label", { for: "frame-slider", class: "visually-hidden", text: "Frame" }), this.slider, this.frameLabel),
+          this.colorbar, legend),
+        el("section", { class: "curve-panel", "aria-labelledby": "curve-title" },
+          el("h2", { id: "curve-title", text: "Stress-strain curve" }), this.plot,
+          el("p", { class: "help", text: peak >= 0 ? `Frame ${peak} is the peak. Click the curve to jump to the nearest frame.` : "Click the curve to jump to the nearest frame." }),
+          summarySection(run),
+          el("section", { "aria-labelledby": "downloads-title" }, el("h2", { id: "downloads-title", text: "Downloads" }), this.downloads))),
+      specSection(run));
+    this.meshCanvas = new MeshCanvas(this.canvas, mesh);
+    this.initialFrame = peak >= 0 ? peak : Math.max(0, n - 1);
+  }
+
+  async start() {
+    const n = this.frames.length;
+    // The colour scale's top: the widest crack of the last frame (cracks grow with load).
+    if (n) {
+      const last = await this.frame(n - 1);
+      let top = 0;
+      for (const w of last.crack_width) if (w > top) top = w;
+      this.meshCanvas.scaleMax = top > 0 ? top : 1e-2;
+    }
+    this.bind();
+    this.updateColorbar();
+    if (plotlyReady()) {
+      await plotRunCurve(this.plot, this.curve, this.frames, { preset: this.run.preset });
+      onCurveClick(this.plot, (strain) => this.jumpToStrain(strain));
+    } else {
+      this.plot.replaceChildren(el("p", { class: "error", text: "plotly.js is not available at /vendor/plotly.min.js (run scripts/vendor-plotly.sh)." }));
+    }
+    await this.show(this.initialFrame);
+    this.prefetch();
+  }
+
+  bind() {
+    this.slider.addEventListener("input", () => this.show(Number(this.slider.value)));
+    this.playButton.addEventListener("click", () => this.togglePlay());
+    const options = () => this.meshCanvas.setOptions({
+      magnification: this.magnification.value, threshold: this.threshold.value,
+      showOutlines: { auto: "auto", on: true, off: false }[this.outlines.value] });
+    this.magnification.addEventListener("input", options);
+    this.threshold.addEventListener("input", () => { options(); this.updateColorbar(); });
+    this.outlines.addEventListener("change", options);
+  }
+
+  updateColorbar() {
+    renderColorbar(this.colorbar, this.meshCanvas.classBounds(), this.meshCanvas.scaleMax);
+  }
+
+  async frame(index) {
+    if (this.cache.has(index)) return this.cache.get(index);
+    const promise = api.frame(this.run.id, index).then((f) => ({
+      ...f, crack_width: Float32Array.from(f.crack_width), displacement: Float64Array.from(f.displacement) }));
+    this.cache.set(index, promise);
+    promise.catch(() => this.cache.delete(index));
+    return promise;
+  }
+
+  async prefetch() {
+    for (let k = 0; k < this.frames.length; k++) {
+      if (this.destroyed) return;
+      try { await this.frame(k); } catch { /* shown when the frame is chosen */ }
+    }
+  }
+
+  async show(index) {
+    if (!this.frames.length) { this.meshCanvas.setFrame(null); this.frameLabel.textContent = "No frames recorded"; return; }
+    index = Math.max(0, Math.min(this.frames.length - 1, index));
+    this.index = index;
+    this.slider.value = String(index);
+    const brief = this.frames[index];
+    this.frameLabel.textContent = `Frame ${index} of ${this.frames.length - 1} · ε = ${number(brief.strain)} · σ = ${fixed(brief.stress_mpa, 2)} MPa${brief.is_peak ? " · peak" : ""}`;
+    this.slider.setAttribute("aria-valuetext", this.frameLabel.textContent);
+    let frame;
+    try {
+      frame = await this.frame(index);
+    } catch (error) {
+      this.frameLabel.textContent += ` (could not load: ${errorText(error)})`;
+      return;
+    }
+    if (this.index !== index || this.destroyed) return; // a later move won
+    const started = performance.now();
+    this.meshCanvas.setFrame(frame);
+    moveMarker(this.plot, brief);
+    this.lastRedrawMs = performance.now() - started;
+    this.canvas.dataset.frame = String(index);
+    this.updateDownloads(index);
+  }
+
+  jumpToStrain(strain) {
+    let best = 0;
+    this.frames.forEach((f, k) => { if (Math.abs(f.strain - strain) < Math.abs(this.frames[best].strain - strain)) best = k; });
+    this.stopPlaying();
+    return this.show(best);
+  }
+
+  togglePlay() { if (this.playing) this.stopPlaying(); else this.startPlaying(); }
+
+  startPlaying() {
+    if (this.index >= this.frames.length - 1) this.show(0);
+    this.playButton.textContent = "Pause";
+    this.playButton.setAttribute("aria-pressed", "true");
+    const tick = async () => {
+      if (!this.playing || this.destroyed) return;
+      if (this.index >= this.frames.length - 1) { this.stopPlaying(); return; }
+      await this.show(this.index + 1);
+      if (this.playing) this.playing = setTimeout(tick, PLAY_MS);
+    };
+    this.playing = setTimeout(tick, PLAY_MS);
+  }
+
+  stopPlaying() {
+    clearTimeout(this.playing);
+    this.playing = null;
+    this.playButton.textContent = "Play";
+    this.playButton.setAttribute("aria-pressed", "false");
+  }
+
+  updateDownloads(index) {
+    const id = this.run.id;
+    const link = (params, text) => el("li", {}, el("a", { href: api.exportUrl(id, params), download: "", text }));
+    this.downloads.replaceChildren(
+      link({ format: "json" }, "Everything (JSON: run, spec, summary, curve, frames, mesh)"),
+      link({ format: "csv" }, "Stress-strain curve (CSV)"),
+      link({ format: "csv", frame: index }, `Crack width per facet, frame ${index} (CSV)`),
+      link({ format: "vtu", frame: index }, `ParaView file, frame ${index} (VTU)`),
+      link({ format: "vtu", frame: index, facets: "true" }, `ParaView file with facets, frame ${index} (VTU)`));
+  }
+
+  destroy() {
+    this.destroyed = true;
+    this.stopPlaying();
+    this.meshCanvas.destroy();
+    if (window.mesocreteViewer === this) delete window.mesocreteViewer;
+  }
+}
