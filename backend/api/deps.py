@@ -1,0 +1,55 @@
+"""Typed dependencies: settings, a database session, the RQ queue, the writing client."""
+
+from __future__ import annotations
+
+import hashlib
+import hmac
+from collections.abc import Iterator
+from typing import Annotated
+
+from fastapi import Depends, HTTPException, Request, status
+from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
+from rq import Queue
+from sqlalchemy.orm import Session
+
+from backend.core.config import Settings
+
+
+def get_app_settings(request: Request) -> Settings:
+    return request.app.state.settings
+
+
+def get_db(request: Request) -> Iterator[Session]:
+    with request.app.state.sessionmaker() as session:
+        yield session
+
+
+def get_queue(request: Request) -> Queue:
+    return request.app.state.queue
+
+
+SettingsDep = Annotated[Settings, Depends(get_app_settings)]
+SessionDep = Annotated[Session, Depends(get_db)]
+QueueDep = Annotated[Queue, Depends(get_queue)]
+
+_bearer = HTTPBearer(auto_error=False, description="Needed to write when WRITE_TOKENS is set.")
+
+
+def get_write_client(request: Request, settings: SettingsDep,
+                     credentials: Annotated[HTTPAuthorizationCredentials | None,
+                                            Depends(_bearer)]) -> str:
+    """Who is writing: ``token:<digest>`` when tokens are configured (and required), else
+    ``ip:<address>``. Used for authorisation and for the per-client run limit."""
+    tokens = settings.write_token_list
+    if tokens:
+        given = credentials.credentials if credentials else ""
+        if not given or not any(hmac.compare_digest(given.encode(), t.encode()) for t in tokens):
+            raise HTTPException(status.HTTP_401_UNAUTHORIZED,
+                                "A valid write token is required (Authorization: Bearer <token>)",
+                                headers={"WWW-Authenticate": "Bearer"})
+        return "token:" + hashlib.sha256(given.encode()).hexdigest()[:16]
+    host = request.client.host if request.client else "unknown"
+    return f"ip:{host}"
+
+
+WriteClientDep = Annotated[str, Depends(get_write_client)]

@@ -1,0 +1,8 @@
+from fastapi import APIRouter
+
+from backend.api.routes import health, presets, simulations
+
+api_router = APIRouter(prefix="/api")
+api_router.include_router(health.router)
+api_router.include_router(presets.router)
+api_router.include_router(simulations.router)

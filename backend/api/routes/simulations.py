@@ -1,0 +1,365 @@
+"""Runs: submit, list, inspect, results (mesh, curve, frames, exports), cancel."""
+
+from __future__ import annotations
+
+import gzip
+import io
+import json
+import uuid
+from datetime import datetime, timezone
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from fastapi import APIRouter, HTTPException, Path, Query, Request, Response
+from redis.exceptions import RedisError
+
+import mesocrete
+from backend import crud
+from backend.api.deps import QueueDep, SessionDep, SettingsDep, WriteClientDep
+from backend.core.config import get_settings
+from backend.cost import estimate_cost
+from backend.jobqueue import cancel as cancel_job
+from backend.jobqueue import enqueue_run, reconcile
+from backend.models import Run, RunResult
+from backend.schemas import (Curve, FrameBrief, FramePublic, FramesPublic, Message, Progress,
+                             RunBrief, RunCreate, RunLinks, RunPublic, RunsPublic, RunStatus,
+                             RunSubmitted, StatusChange)
+from mesocrete.io.arrays import curve_from_npz, frame_arrays, mesh_arrays
+from mesocrete.mechanics.result import CURVE_COLUMNS
+
+router = APIRouter(prefix="/simulations", tags=["simulations"])
+
+#: Upper bound of `limit` in the schema (the app's Settings may lower it).
+MAX_PAGE_SIZE = get_settings().max_page_size
+
+NOT_FOUND = {404: {"model": Message, "description": "Run not found"}}
+NO_RESULTS = {409: {"model": Message, "description": "The run has no results (yet)"}}
+
+
+def _url(run_id: str) -> str:
+    return f"/api/simulations/{run_id}"
+
+
+def _progress(value: dict[str, Any] | None) -> Progress | None:
+    if not value or "fraction" not in value:
+        return None
+    fields = {k: value.get(k) for k in Progress.model_fields}
+    return Progress.model_validate(fields)
+
+
+def _brief_fields(run: Run, progress: dict[str, Any] | None) -> dict[str, Any]:
+    return dict(id=run.id, url=_url(run.id), name=run.name, preset=run.preset,
+                tags=run.tag_names, status=run.status, spec_hash=run.spec_hash, seed=run.seed,
+                version=run.version, progress=_progress(progress or run.progress),
+                summary=run.summary, error=run.error, created_at=run.created_at,
+                started_at=run.started_at, finished_at=run.finished_at)
+
+
+def _public(run: Run, progress: dict[str, Any] | None = None) -> RunPublic:
+    url = _url(run.id)
+    spec = json.loads(run.spec_canonical)
+    spec = {"name": run.spec_label, **spec}
+    return RunPublic(
+        **_brief_fields(run, progress), spec=spec,
+        status_history=[StatusChange.model_validate(h) for h in run.status_history],
+        estimated_cells=run.estimated_cells, estimated_seconds=run.estimated_seconds,
+        job_timeout_s=run.job_timeout_s, worker_name=run.worker_name,
+        wall_time_s=run.wall_time_s, updated_at=run.updated_at,
+        links=RunLinks(self=url, mesh=f"{url}/mesh", curve=f"{url}/curve",
+                       frames=f"{url}/frames", export=f"{url}/export", cancel=f"{url}/cancel"))
+
+
+def _run_or_404(session, run_id: str) -> Run:
+    run = crud.get_run(session, run_id=run_id)
+    if run is None:
+        raise HTTPException(404, "Run not found")
+    return run
+
+
+def _result_or_409(session, run: Run) -> RunResult:
+    result = crud.get_result(session, run_id=run.id) if run.status == "finished" else None
+    if result is None:
+        raise HTTPException(409, f"Run has no results (status: {run.status})")
+    return result
+
+
+def _utc(value: datetime | None) -> datetime | None:
+    if value is None or value.tzinfo is not None:
+        return value
+    return value.replace(tzinfo=timezone.utc)
+
+
+# --- submit ------------------------------------------------------------------------------
+
+@router.post(
+    "", status_code=202, response_model=RunSubmitted,
+    responses={200: {"model": RunSubmitted, "description": "Identical spec already run: the archived run"},
+               401: {"model": Message}, 429: {"model": Message}, 503: {"model": Message}})
+def submit_simulation(body: RunCreate, session: SessionDep, queue: QueueDep,
+                      settings: SettingsDep, client: WriteClientDep,
+                      response: Response) -> RunSubmitted:
+    """Validate, hash, return the archived run for an identical spec and solver version
+    (200, `cached: true`), else archive and enqueue a new run (202)."""
+    spec = body.spec
+    spec_hash, version = spec.spec_hash(), mesocrete.__version__
+    cached = crud.find_cached_run(session, spec_hash=spec_hash, version=version)
+    if cached is not None:
+        response.status_code = 200
+        return RunSubmitted(id=cached.id, url=_url(cached.id), status="finished", cached=True,
+                            spec_hash=spec_hash, version=version, summary=cached.summary)
+    limit = settings.max_active_runs_per_client
+    if limit and crud.count_active_runs(session, client=client) >= limit:
+        raise HTTPException(429, f"This client already has {limit} queued or running runs; "
+                                 "wait for them or cancel some")
+    cost = estimate_cost(spec, spring_updates_per_s=settings.spring_updates_per_s,
+                         timeout_min_s=settings.job_timeout_min_s,
+                         timeout_max_s=settings.job_timeout_max_s)
+    run = crud.create_run(session, run_id=str(uuid.uuid4()), spec=spec, version=version,
+                          name=body.name, tags=body.tags, client=client, cost=cost)
+    try:
+        enqueue_run(queue, run=run, settings=settings)
+    except RedisError as exc:
+        crud.mark_failed(session, run_id=run.id, message=f"could not enqueue the job: {exc}")
+        raise HTTPException(503, "The job queue (Redis) is unreachable; try again later")
+    response.headers["Location"] = _url(run.id)
+    return RunSubmitted(id=run.id, url=_url(run.id), status="queued", cached=False,
+                        spec_hash=spec_hash, version=version)
+
+
+# --- list and inspect --------------------------------------------------------------------
+
+@router.get("", response_model=RunsPublic, responses={422: {"model": Message}})
+def list_simulations(
+    session: SessionDep, settings: SettingsDep,
+    status: RunStatus | None = None,
+    preset: Annotated[str | None, Query(max_length=32, description="Paper preset, e.g. C1")] = None,
+    tag: Annotated[list[str], Query(description="Runs carrying every given tag")] = [],
+    q: Annotated[str | None, Query(max_length=200, description="Text in the run name")] = None,
+    created_after: Annotated[datetime | None, Query(description="ISO 8601; UTC if no zone")] = None,
+    created_before: Annotated[datetime | None, Query(description="ISO 8601; UTC if no zone")] = None,
+    limit: Annotated[int | None, Query(ge=1, le=MAX_PAGE_SIZE)] = None,
+    offset: Annotated[int, Query(ge=0, le=2**31 - 1)] = 0,
+) -> RunsPublic:
+    """Archived runs, newest first, with filters and paging (`count` = all matches)."""
+    limit = limit or settings.default_page_size
+    if limit > settings.max_page_size:
+        raise HTTPException(422, f"limit must be at most {settings.max_page_size}")
+    filters = crud.RunFilters(status=status, preset=preset, tags=tuple(tag), q=q,
+                              created_after=_utc(created_after),
+                              created_before=_utc(created_before))
+    runs, count = crud.list_runs(session, filters=filters, limit=min(limit, settings.max_page_size),
+                                 offset=offset)
+    return RunsPublic(data=[RunBrief(**_brief_fields(r, None)) for r in runs], count=count,
+                      limit=limit, offset=offset)
+
+
+@router.get("/{run_id}", response_model=RunPublic, responses=NOT_FOUND)
+def get_simulation(run_id: str, session: SessionDep, queue: QueueDep,
+                   settings: SettingsDep) -> RunPublic:
+    """Spec, status, live progress, summary, error, timestamps and status history."""
+    run = _run_or_404(session, run_id)
+    live = reconcile(session, run=run, queue=queue, settings=settings)
+    return _public(run, live)
+
+
+@router.post("/{run_id}/cancel", response_model=RunPublic,
+             responses={**NOT_FOUND, 401: {"model": Message},
+                        409: {"model": Message, "description": "The run already ended"}})
+def cancel_simulation(run_id: str, session: SessionDep, queue: QueueDep,
+                      settings: SettingsDep, client: WriteClientDep) -> RunPublic:
+    """Cancel a queued run or stop a running one (the run records `canceled`)."""
+    run = _run_or_404(session, run_id)
+    reconcile(session, run=run, queue=queue, settings=settings)
+    if run.status == "canceled":
+        return _public(run)
+    if run.status not in ("queued", "running"):
+        raise HTTPException(409, f"Run already {run.status}")
+    try:
+        action = cancel_job(queue, run_id=run.id)
+    except RedisError:
+        raise HTTPException(503, "The job queue (Redis) is unreachable; try again later")
+    crud.mark_canceled(session, run_id=run.id, detail=f"canceled by {client} (job {action})")
+    session.refresh(run)
+    return _public(run)
+
+
+# --- results -----------------------------------------------------------------------------
+
+def _accepts_gzip(request: Request) -> bool:
+    return "gzip" in request.headers.get("accept-encoding", "").lower()
+
+
+@router.get("/{run_id}/mesh", responses={200: {"content": {"application/json": {}},
+                                               "description": "Compact mesh JSON (DESIGN §6)"},
+                                         **NOT_FOUND, **NO_RESULTS})
+def get_mesh(run_id: str, session: SessionDep, request: Request,
+             layout: Literal["compact", "nested"] = "compact") -> Response:
+    """The mesh as JSON (mm). `compact` (default, for the viewer): flat `vertices`,
+    CSR `cells.vertex_offsets`/`cells.vertex_indices`, integer `cells.phase` with
+    `phase_names`, `cells.aggregate`, flat `facets.cells`, `facets.kind` with
+    `kind_names`, `stats` (see mesocrete.io.mesh_json); sent gzip-encoded when the client
+    accepts it. `nested`: one entry per cell/facet (`cells.polygons`, `cells.phase` names,
+    `facets.cells` pairs, ...), as the CLI writes it."""
+    result = _result_or_409(session, _run_or_404(session, run_id))
+    if layout == "nested":
+        from mesocrete.io.arrays import mesh_from_npz
+        from mesocrete.io.mesh_json import mesh_to_dict
+
+        return Response(json.dumps(mesh_to_dict(mesh_from_npz(result.mesh_npz))),
+                        media_type="application/json")
+    if _accepts_gzip(request):
+        return Response(result.mesh_json_gz, media_type="application/json",
+                        headers={"Content-Encoding": "gzip", "Vary": "Accept-Encoding"})
+    return Response(gzip.decompress(result.mesh_json_gz), media_type="application/json")
+
+
+def _curve_csv(curve: dict[str, np.ndarray]) -> str:
+    names = list(curve)
+    buffer = io.StringIO()
+    buffer.write(",".join(names) + "\n")
+    if names:
+        table = np.column_stack([np.asarray(curve[n], dtype=np.float64) for n in names])
+        np.savetxt(buffer, table, delimiter=",", fmt="%.10g")
+    return buffer.getvalue()
+
+
+def _curve_json(curve: dict[str, np.ndarray]) -> dict[str, Any]:
+    n_rows = len(next(iter(curve.values()))) if curve else 0
+    return {"columns": {n: CURVE_COLUMNS.get(n, "") for n in curve}, "n_rows": n_rows,
+            "data": {n: np.asarray(v, dtype=np.float64).tolist() for n, v in curve.items()}}
+
+
+@router.get("/{run_id}/curve", response_model=Curve,
+            responses={200: {"content": {"text/csv": {}}}, **NOT_FOUND, **NO_RESULTS})
+def get_curve(run_id: str, session: SessionDep,
+              format: Literal["json", "csv"] = "json") -> Any:
+    """The stress-strain curve and energy terms, one row per converged load increment."""
+    run = _run_or_404(session, run_id)
+    curve = curve_from_npz(_result_or_409(session, run).curve_npz)
+    if format == "csv":
+        return Response(_curve_csv(curve), media_type="text/csv",
+                        headers={"Content-Disposition": f'inline; filename="run-{run.id}-curve.csv"'})
+    return _curve_json(curve)
+
+
+@router.get("/{run_id}/frames", response_model=FramesPublic,
+            responses={**NOT_FOUND, **NO_RESULTS})
+def list_frames(run_id: str, session: SessionDep) -> FramesPublic:
+    """Recorded frames: index, strain, stress, whether it is the peak."""
+    run = _run_or_404(session, run_id)
+    _result_or_409(session, run)
+    rows = crud.list_frames(session, run_id=run.id)
+    data = [FrameBrief(index=i, strain=e, stress_mpa=s, is_peak=p) for i, e, s, p in rows]
+    return FramesPublic(data=data, count=len(data))
+
+
+def _float_list_json(values: np.ndarray) -> str:
+    # float32 values printed with 7 significant digits (their precision), not float64 repr.
+    if values.size == 0:
+        return "[]"
+    return "[" + ",".join(np.char.mod("%.7g", values.astype(np.float64)).tolist()) + "]"
+
+
+@router.get("/{run_id}/frames/{index}",
+            responses={200: {"model": FramePublic,
+                             "content": {"application/octet-stream": {}},
+                             "description": "JSON (flat arrays) or ?format=npz"},
+                       **NOT_FOUND, **NO_RESULTS})
+def get_frame(run_id: str, index: Annotated[int, Path(ge=0, le=2**31 - 1)],
+              session: SessionDep, format: Literal["json", "npz"] = "json") -> Response:
+    """One frame: crack width per facet and u, v, θ per body as flat arrays (or the
+    compressed npz with `crack_width` (n_facets,) and `displacement` (n_cells, 3))."""
+    run = _run_or_404(session, run_id)
+    _result_or_409(session, run)
+    frame = crud.get_frame(session, run_id=run.id, index=index)
+    if frame is None:
+        raise HTTPException(404, "Frame not found")
+    if format == "npz":
+        return Response(frame.arrays_npz, media_type="application/octet-stream",
+                        headers={"Content-Disposition": f'attachment; filename="run-{run.id}-frame-{index}.npz"'})
+    arrays = frame_arrays(frame.arrays_npz)
+    crack, displacement = arrays["crack_width"], arrays["displacement"]
+    head = json.dumps({"index": frame.index, "strain": frame.strain,
+                       "stress_mpa": frame.stress_mpa, "is_peak": frame.is_peak,
+                       "n_facets": int(crack.size), "n_cells": int(len(displacement)),
+                       "displacement_components": ["u_mm", "v_mm", "theta_rad"]})
+    body = (head[:-1] + ',"crack_width":' + _float_list_json(crack.ravel())
+            + ',"displacement":' + _float_list_json(displacement.ravel()) + "}")
+    return Response(body, media_type="application/json")
+
+
+def _pick_frame(session, run: Run, frame: int | None):
+    rows = crud.list_frames(session, run_id=run.id)
+    if frame is None:
+        if not rows:
+            return None
+        peak = [r[0] for r in rows if r[3]]
+        frame = peak[0] if peak else rows[-1][0]
+    found = crud.get_frame(session, run_id=run.id, index=frame) if 0 <= frame < 2**31 else None
+    if found is None:
+        raise HTTPException(404, "Frame not found")
+    return frame_arrays(found.arrays_npz)
+
+
+@router.get("/{run_id}/export",
+            responses={200: {"content": {"application/json": {}, "text/csv": {},
+                                         "application/xml": {}},
+                             "description": "A downloadable file"},
+                       **NOT_FOUND, **NO_RESULTS})
+def export_simulation(
+    run_id: str, session: SessionDep,
+    format: Literal["json", "csv", "vtu"] = "json",
+    frame: Annotated[int | None, Query(ge=0, le=2**31 - 1,
+                                       description="Frame index (VTU default: the peak frame, else the last)")] = None,
+    facets: Annotated[bool, Query(description="VTU: add the facets as line cells")] = False,
+) -> Response:
+    """Downloads. `json`: run record, spec, summary, curve, frame list, mesh and the
+    chosen frame's arrays. `csv`: the curve; with `frame`, one row per facet
+    (facet, cell_1, cell_2, kind, crack_width_mm). `vtu`: ParaView file, Voronoi cells as
+    polygons with phase, aggregate, crack_width (widest on the cell's facets),
+    displacement (u, v, 0) and rotation as cell data, for the chosen frame."""
+    run = _run_or_404(session, run_id)
+    result = _result_or_409(session, run)
+    stem = f"run-{run.id}"
+    if format == "vtu":
+        from mesocrete.io.vtu import vtu_bytes
+
+        chosen = _pick_frame(session, run, frame)
+        mesh = mesh_arrays(result.mesh_npz)
+        data = vtu_bytes(mesh, chosen["crack_width"] if chosen else None,
+                         chosen["displacement"] if chosen else None, include_facets=facets)
+        suffix = f"-frame-{chosen['index']}" if chosen else ""
+        return Response(data, media_type="application/xml", headers={
+            "Content-Disposition": f'attachment; filename="{stem}{suffix}.vtu"'})
+    if format == "csv":
+        if frame is None:
+            text = _curve_csv(curve_from_npz(result.curve_npz))
+            name = f"{stem}-curve.csv"
+        else:
+            chosen = _pick_frame(session, run, frame)
+            mesh = mesh_arrays(result.mesh_npz)
+            kinds = ("mortar", "aggregate", "interface")
+            cells = mesh["facet_cells"]
+            lines = ["facet,cell_1,cell_2,kind,crack_width_mm"]
+            lines += [f"{i},{a},{b},{kinds[k] if 0 <= k < 3 else k},{w:.7g}" for i, (a, b, k, w)
+                      in enumerate(zip(cells[:, 0], cells[:, 1], mesh["facet_kind"],
+                                       chosen["crack_width"]))]
+            text = "\n".join(lines) + "\n"
+            name = f"{stem}-frame-{frame}-facets.csv"
+        return Response(text, media_type="text/csv",
+                        headers={"Content-Disposition": f'attachment; filename="{name}"'})
+    chosen = _pick_frame(session, run, frame) if frame is not None else None
+    bundle = {
+        "run": json.loads(_public(run).model_dump_json()),
+        "curve": _curve_json(curve_from_npz(result.curve_npz)),
+        "frames": [{"index": i, "strain": e, "stress_mpa": s, "is_peak": p}
+                   for i, e, s, p in crud.list_frames(session, run_id=run.id)],
+        "mesh": json.loads(gzip.decompress(result.mesh_json_gz)),
+    }
+    if chosen is not None:
+        bundle["frame"] = {"index": chosen["index"], "strain": chosen["strain"],
+                           "stress_mpa": chosen["stress_mpa"], "is_peak": chosen["is_peak"],
+                           "crack_width": chosen["crack_width"].astype(float).tolist(),
+                           "displacement": chosen["displacement"].astype(float).ravel().tolist()}
+    return Response(json.dumps(bundle, allow_nan=False), media_type="application/json",
+                    headers={"Content-Disposition": f'attachment; filename="{stem}.json"'})

@@ -1,0 +1,213 @@
+"""Archive operations (keyword-only). Every status change is a conditional UPDATE
+(``WHERE status IN (...)``), so a late progress write, a second copy of a job or a cancel
+racing a finish can never move a run backwards; each change is appended to the run's
+status history in the same transaction."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from datetime import datetime
+from typing import Any
+
+from sqlalchemy import delete, exists, func, select, update
+from sqlalchemy.orm import Session
+
+from backend.cost import CostEstimate
+from backend.models import ACTIVE_STATUSES, Run, RunFrame, RunResult, RunTag, utc_now
+from mesocrete.presets import preset_names
+from mesocrete.spec import SpecimenSpec
+
+
+def _history_entry(status: str, at: datetime, detail: str | None = None) -> dict[str, Any]:
+    entry: dict[str, Any] = {"status": status, "at": at.isoformat()}
+    if detail:
+        entry["detail"] = detail
+    return entry
+
+
+def preset_of(spec: SpecimenSpec) -> str | None:
+    """The paper preset a spec is labelled with (spec.name C1..C5), else None."""
+    if spec.name and spec.name.upper() in preset_names():
+        return spec.name.upper()
+    return None
+
+
+def create_run(session: Session, *, run_id: str, spec: SpecimenSpec, version: str,
+               name: str | None, tags: Iterable[str], client: str | None,
+               cost: CostEstimate) -> Run:
+    now = utc_now()
+    run = Run(
+        id=run_id, name=name if name is not None else spec.name, preset=preset_of(spec),
+        spec_canonical=spec.canonical_json(), spec_label=spec.name, spec_hash=spec.spec_hash(),
+        seed=spec.geometry.seed, version=version, status="queued",
+        status_history=[_history_entry("queued", now)], progress=None, summary=None,
+        error=None, client=client, estimated_cells=cost.cells,
+        estimated_seconds=cost.seconds, job_timeout_s=cost.timeout_s, created_at=now,
+        updated_at=now)
+    run.tags = [RunTag(tag=t) for t in sorted(set(tags))]
+    session.add(run)
+    session.commit()
+    return run
+
+
+def run_spec(run: Run) -> SpecimenSpec:
+    """The run's SpecimenSpec (canonical JSON + its label)."""
+    spec = SpecimenSpec.model_validate_json(run.spec_canonical)
+    return spec.model_copy(update={"name": run.spec_label}) if run.spec_label else spec
+
+
+def get_run(session: Session, *, run_id: str) -> Run | None:
+    return session.get(Run, run_id)
+
+
+def find_cached_run(session: Session, *, spec_hash: str, version: str) -> Run | None:
+    query = (select(Run).where(Run.spec_hash == spec_hash, Run.version == version,
+                               Run.status == "finished")
+             .order_by(Run.finished_at.desc()).limit(1))
+    return session.scalars(query).first()
+
+
+def count_active_runs(session: Session, *, client: str) -> int:
+    query = select(func.count()).select_from(Run).where(
+        Run.client == client, Run.status.in_(ACTIVE_STATUSES))
+    return session.scalar(query) or 0
+
+
+def _escape_like(text: str) -> str:
+    return text.replace("\\", "\\\\").replace("%", "\\%").replace("_", "\\_")
+
+
+@dataclass(frozen=True)
+class RunFilters:
+    status: str | None = None
+    preset: str | None = None
+    tags: Sequence[str] = ()
+    q: str | None = None
+    created_after: datetime | None = None
+    created_before: datetime | None = None
+
+
+def list_runs(session: Session, *, filters: RunFilters, limit: int,
+              offset: int) -> tuple[list[Run], int]:
+    conditions = []
+    if filters.status:
+        conditions.append(Run.status == filters.status)
+    if filters.preset:
+        conditions.append(Run.preset == filters.preset.upper())
+    for tag in filters.tags:
+        conditions.append(exists().where(RunTag.run_id == Run.id, RunTag.tag == tag))
+    if filters.q:
+        conditions.append(Run.name.ilike(f"%{_escape_like(filters.q)}%", escape="\\"))
+    if filters.created_after:
+        conditions.append(Run.created_at >= filters.created_after)
+    if filters.created_before:
+        conditions.append(Run.created_at < filters.created_before)
+    count = session.scalar(select(func.count()).select_from(Run).where(*conditions)) or 0
+    page = session.scalars(
+        select(Run).where(*conditions).order_by(Run.created_at.desc(), Run.id.desc())
+        .limit(limit).offset(offset)).all()
+    return list(page), count
+
+
+def transition(session: Session, *, run_id: str, to: str, allowed_from: Iterable[str],
+               detail: str | None = None, **values: Any) -> bool:
+    """Move a run to status ``to`` if it is in ``allowed_from``; commit; False if not."""
+    now = utc_now()
+    result = session.execute(
+        update(Run).where(Run.id == run_id, Run.status.in_(tuple(allowed_from)))
+        .values(status=to, updated_at=now, **values)
+        .execution_options(synchronize_session=False))
+    if result.rowcount != 1:
+        session.rollback()
+        return False
+    run = session.get(Run, run_id, populate_existing=True)
+    assert run is not None
+    run.status_history = [*run.status_history, _history_entry(to, now, detail)]
+    session.commit()
+    return True
+
+
+def mark_running(session: Session, *, run_id: str, worker_name: str | None) -> bool:
+    # "failed" is allowed: `rq requeue` of a failed job runs it again.
+    now = utc_now()
+    return transition(session, run_id=run_id, to="running",
+                      allowed_from=("queued", "running", "failed"), worker_name=worker_name,
+                      started_at=now, heartbeat_at=now, error=None,
+                      progress={"fraction": 0.0, "stage": "starting",
+                                "updated_at": now.isoformat()})
+
+
+def mark_failed(session: Session, *, run_id: str, message: str) -> bool:
+    return transition(session, run_id=run_id, to="failed", allowed_from=ACTIVE_STATUSES,
+                      detail=message, error=message, finished_at=utc_now())
+
+
+def mark_canceled(session: Session, *, run_id: str, detail: str) -> bool:
+    return transition(session, run_id=run_id, to="canceled", allowed_from=ACTIVE_STATUSES,
+                      detail=detail, finished_at=utc_now())
+
+
+def update_progress(session: Session, *, run_id: str, progress: dict[str, Any]) -> bool:
+    now = utc_now()
+    result = session.execute(
+        update(Run).where(Run.id == run_id, Run.status == "running")
+        .values(progress={**progress, "updated_at": now.isoformat()}, heartbeat_at=now,
+                updated_at=now)
+        .execution_options(synchronize_session=False))
+    session.commit()
+    return result.rowcount == 1
+
+
+@dataclass(frozen=True)
+class FrameBlob:
+    index: int
+    strain: float
+    stress_mpa: float
+    is_peak: bool
+    arrays_npz: bytes
+
+
+def save_result(session: Session, *, run_id: str, mesh_json_gz: bytes, mesh_npz: bytes,
+                curve_npz: bytes, frames: Sequence[FrameBlob], summary: dict[str, Any],
+                wall_time_s: float | None, progress: dict[str, Any] | None = None) -> bool:
+    """Persist a finished run in one transaction: result arrays first (replacing any from
+    an earlier attempt of the same job), the run row last. False (and nothing written) if
+    the run is no longer running (canceled meanwhile, or another copy finished it)."""
+    now = utc_now()
+    session.execute(delete(RunFrame).where(RunFrame.run_id == run_id))
+    session.execute(delete(RunResult).where(RunResult.run_id == run_id))
+    session.add(RunResult(run_id=run_id, mesh_json_gz=mesh_json_gz, mesh_npz=mesh_npz,
+                          curve_npz=curve_npz, n_frames=len(frames), created_at=now))
+    session.add_all(RunFrame(run_id=run_id, index=f.index, strain=f.strain,
+                             stress_mpa=f.stress_mpa, is_peak=f.is_peak,
+                             arrays_npz=f.arrays_npz) for f in frames)
+    session.flush()
+    return transition(session, run_id=run_id, to="finished", allowed_from=("running",),
+                      summary=summary, wall_time_s=wall_time_s, finished_at=now,
+                      heartbeat_at=now, error=None, progress=progress)
+
+
+def get_result(session: Session, *, run_id: str) -> RunResult | None:
+    return session.scalars(select(RunResult).where(RunResult.run_id == run_id)).first()
+
+
+def list_frames(session: Session, *, run_id: str) -> list[tuple[int, float, float, bool]]:
+    rows = session.execute(
+        select(RunFrame.index, RunFrame.strain, RunFrame.stress_mpa, RunFrame.is_peak)
+        .where(RunFrame.run_id == run_id).order_by(RunFrame.index)).all()
+    return [tuple(r) for r in rows]
+
+
+def get_frame(session: Session, *, run_id: str, index: int) -> RunFrame | None:
+    return session.scalars(select(RunFrame).where(
+        RunFrame.run_id == run_id, RunFrame.index == index)).first()
+
+
+def count_results(session: Session, *, run_id: str) -> tuple[int, int]:
+    """(result rows, frame rows) of a run: 1 and n_frames when it persisted once."""
+    results = session.scalar(select(func.count()).select_from(RunResult)
+                             .where(RunResult.run_id == run_id)) or 0
+    frames = session.scalar(select(func.count()).select_from(RunFrame)
+                            .where(RunFrame.run_id == run_id)) or 0
+    return results, frames

@@ -1,0 +1,149 @@
+"""The RQ side of the backend: enqueue by dotted name, read job state, cancel, reconcile.
+
+The web process never imports the solver: jobs are enqueued as the string
+``"worker.jobs.run_simulation"``; the RQ job id is the run id; JSON serializer only.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from datetime import timedelta
+from typing import Any
+
+from redis import Redis
+from redis.exceptions import RedisError
+from rq import Queue, Worker
+from rq.command import send_stop_job_command
+from rq.exceptions import InvalidJobOperation, NoSuchJobError
+from rq.job import Callback, Job, JobStatus
+from rq.registry import StartedJobRegistry
+from rq.serializers import JSONSerializer
+from sqlalchemy.orm import Session
+
+from backend import crud
+from backend.core.config import Settings
+from backend.models import Run, utc_now
+
+log = logging.getLogger(__name__)
+
+JOB_FUNCTION = "worker.jobs.run_simulation"
+FAILURE_CALLBACK = "worker.jobs.on_job_failure"
+
+
+def connect_redis(redis_url: str) -> Redis:
+    return Redis.from_url(redis_url, socket_connect_timeout=2, socket_timeout=10,
+                          health_check_interval=30)
+
+
+def make_queue(redis: Redis, name: str) -> Queue:
+    return Queue(name, connection=redis, serializer=JSONSerializer)
+
+
+def enqueue_run(queue: Queue, *, run: Run, settings: Settings) -> Job:
+    return queue.enqueue(
+        JOB_FUNCTION, run.id, job_id=run.id, job_timeout=run.job_timeout_s,
+        result_ttl=settings.result_ttl_s, failure_ttl=settings.failure_ttl_s,
+        description=f"simulate run {run.id} ({run.estimated_cells} cells)",
+        on_failure=Callback(FAILURE_CALLBACK))
+
+
+def fetch_job(queue: Queue, run_id: str) -> Job | None:
+    try:
+        return Job.fetch(run_id, connection=queue.connection, serializer=JSONSerializer)
+    except NoSuchJobError:
+        return None
+
+
+def worker_count(queue: Queue) -> int:
+    return Worker.count(connection=queue.connection, queue=queue)
+
+
+def _last_line(text: str | None) -> str | None:
+    lines = [line for line in (text or "").strip().splitlines() if line.strip()]
+    return lines[-1].strip()[:500] if lines else None
+
+
+@dataclass
+class JobSnapshot:
+    status: str | None                     # RQ JobStatus value, None: no such job
+    meta: dict[str, Any] = field(default_factory=dict)
+    worker_name: str | None = None
+    error: str | None = None
+
+
+def job_snapshot(queue: Queue, run_id: str) -> JobSnapshot:
+    job = fetch_job(queue, run_id)
+    if job is None:
+        return JobSnapshot(status=None)
+    try:
+        status = job.get_status(refresh=False)
+    except InvalidJobOperation:
+        return JobSnapshot(status=None)
+    error = None
+    if status == JobStatus.FAILED:
+        result = job.latest_result()
+        error = _last_line(result.exc_string if result else None)
+    return JobSnapshot(status=str(status.value if hasattr(status, "value") else status),
+                       meta=job.meta or {}, worker_name=job.worker_name, error=error)
+
+
+def reconcile(session: Session, *, run: Run, queue: Queue, settings: Settings) -> dict[str, Any] | None:
+    """Bring an active run's row in line with its RQ job and return live progress.
+
+    - the job failed although the run row says queued/running (work-horse killed, job
+      abandoned by a dead worker and cleaned up, timeout): the run becomes failed;
+    - the job was stopped or canceled: canceled;
+    - the job is gone from Redis (flushed, expired) for longer than the grace period:
+      failed with a message saying so.
+    Returns the job's progress from ``job.meta`` (fresher than the row) if running.
+    """
+    if run.status not in ("queued", "running"):
+        return None
+    try:
+        StartedJobRegistry(queue.name, connection=queue.connection,
+                           serializer=JSONSerializer).cleanup()
+        snapshot = job_snapshot(queue, run.id)
+    except RedisError as exc:
+        log.warning("reconcile %s: Redis unreachable (%s)", run.id, exc)
+        return None
+    changed = False
+    if snapshot.status is None:
+        if utc_now() - run.created_at > timedelta(seconds=settings.lost_job_grace_s):
+            changed = crud.mark_failed(
+                session, run_id=run.id,
+                message="the job is no longer in the queue (Redis was flushed or the job expired)")
+    elif snapshot.status == JobStatus.FAILED.value:
+        reason = snapshot.error or "the job failed"
+        if "AbandonedJobError" in reason or "Moved to FailedJobRegistry" in reason:
+            reason = "the worker running this job stopped responding (abandoned job)"
+        changed = crud.mark_failed(session, run_id=run.id, message=f"worker: {reason}")
+    elif snapshot.status in (JobStatus.STOPPED.value, JobStatus.CANCELED.value):
+        changed = crud.mark_canceled(session, run_id=run.id, detail=f"job {snapshot.status}")
+    if changed:
+        session.refresh(run)
+        return None
+    progress = snapshot.meta.get("progress")
+    return progress if run.status == "running" and isinstance(progress, dict) else None
+
+
+def cancel(queue: Queue, *, run_id: str) -> str:
+    """Cancel a queued job or stop a running one. Returns what was done:
+    'canceled', 'stopped' or 'gone' (no job left to act on)."""
+    job = fetch_job(queue, run_id)
+    if job is None:
+        return "gone"
+    status = job.get_status(refresh=False)
+    if status == JobStatus.STARTED:
+        try:
+            send_stop_job_command(queue.connection, run_id, serializer=JSONSerializer)
+            return "stopped"
+        except InvalidJobOperation:
+            pass  # not executing any more: fall through to cancel
+    if status in (JobStatus.FINISHED, JobStatus.FAILED, JobStatus.STOPPED, JobStatus.CANCELED):
+        return "gone"
+    try:
+        job.cancel()
+    except InvalidJobOperation:
+        return "gone"
+    return "canceled"

@@ -1,0 +1,62 @@
+"""The FastAPI app: ``create_app(settings)`` and the module-level ``app`` (uvicorn
+``backend.main:app``). Migrations are applied before it starts (``python -m backend.migrate``)."""
+
+from __future__ import annotations
+
+from contextlib import asynccontextmanager
+
+from fastapi import FastAPI, Request
+from fastapi.responses import JSONResponse
+from fastapi.staticfiles import StaticFiles
+from redis.exceptions import RedisError
+from sqlalchemy.exc import OperationalError
+from sqlalchemy.orm import sessionmaker
+
+import mesocrete
+from backend.api.main import api_router
+from backend.core.config import Settings, get_settings
+from backend.core.db import create_archive_engine
+from backend.jobqueue import connect_redis, make_queue
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    settings = settings or get_settings()
+    engine = create_archive_engine(settings.database_url)
+    redis = connect_redis(settings.redis_url)
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI):
+        yield
+        engine.dispose()
+        redis.close()
+
+    app = FastAPI(
+        title="mesocrete",
+        version=mesocrete.__version__,
+        description="2D mesoscale simulation of concrete in uniaxial compression, as a lab "
+                    "service: submit SpecimenSpecs, follow progress, fetch meshes, curves, "
+                    "crack frames and ParaView exports.",
+        lifespan=lifespan,
+    )
+    app.state.settings = settings
+    app.state.engine = engine
+    app.state.sessionmaker = sessionmaker(engine, expire_on_commit=False)
+    app.state.redis = redis
+    app.state.queue = make_queue(redis, settings.queue_name)
+
+    @app.exception_handler(OperationalError)
+    async def _database_unavailable(_request: Request, exc: OperationalError) -> JSONResponse:
+        return JSONResponse({"detail": "The archive database is unavailable"}, status_code=503)
+
+    @app.exception_handler(RedisError)
+    async def _redis_unavailable(_request: Request, exc: RedisError) -> JSONResponse:
+        return JSONResponse({"detail": "The job queue (Redis) is unavailable"}, status_code=503)
+
+    app.include_router(api_router)
+    if settings.frontend_dir.is_dir():
+        # Mounted last: /api and /docs routes match first.
+        app.mount("/", StaticFiles(directory=settings.frontend_dir, html=True), name="frontend")
+    return app
+
+
+app = create_app()

@@ -1,0 +1,182 @@
+"""Request and response bodies of the API (schema families per entity: STYLE)."""
+
+from __future__ import annotations
+
+import re
+from datetime import datetime
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic_core import PydanticCustomError
+
+from mesocrete.spec import SpecimenSpec
+
+RunStatus = Literal["queued", "running", "finished", "failed", "canceled"]
+TAG_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9._:\-/ ]{0,63}$"
+_TAG_RE = re.compile(TAG_PATTERN)
+
+
+class RunCreate(BaseModel):
+    """A simulation request: a SpecimenSpec, an optional run name and tags."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    spec: SpecimenSpec = Field(description="The specimen (see GET /api/presets/{name} for examples).")
+    name: str | None = Field(None, max_length=200, description="Run label (default: spec.name).")
+    tags: list[str] = Field(
+        default_factory=list, max_length=20,
+        description="Up to 20 tags, each 1–64 characters: letters, digits, . _ : - / space.")
+
+    @field_validator("spec", mode="wrap")
+    @classmethod
+    def _spec_errors_are_value_errors(cls, value: Any, handler):
+        # SpecimenSpec's validators raise ValueError (→ 422). Anything else escaping them
+        # (an arithmetic overflow on absurd numbers, say) must still be a 422, never a 500.
+        try:
+            return handler(value)
+        except ValidationError:
+            raise
+        except (ArithmeticError, TypeError, ValueError, OverflowError) as exc:
+            raise PydanticCustomError("spec_invalid", "invalid specimen: {reason}",
+                                      {"reason": str(exc) or type(exc).__name__}) from None
+
+    @field_validator("tags")
+    @classmethod
+    def _check_tags(cls, tags: list[str]) -> list[str]:
+        for tag in tags:
+            if not _TAG_RE.match(tag):
+                raise ValueError(f"tag {tag!r} must match {TAG_PATTERN}")
+        return sorted(set(tags))
+
+
+class Progress(BaseModel):
+    fraction: float = Field(description="Share of the run done, 0..1.")
+    strain: float | None = Field(None, description="Current axial strain (-), compression positive.")
+    stress_mpa: float | None = Field(None, description="Current axial stress (MPa).")
+    elapsed_s: float | None = Field(None, description="Solver time so far (s).")
+    eta_s: float | None = Field(None, description="Estimated time left (s).")
+    stage: str | None = None
+    updated_at: datetime | None = None
+
+
+class StatusChange(BaseModel):
+    status: RunStatus
+    at: datetime
+    detail: str | None = None
+
+
+class RunLinks(BaseModel):
+    self: str
+    mesh: str
+    curve: str
+    frames: str
+    export: str
+    cancel: str
+
+
+class RunBrief(BaseModel):
+    """One row of a run listing (no spec, no history)."""
+
+    id: str
+    url: str
+    name: str | None
+    preset: str | None
+    tags: list[str]
+    status: RunStatus
+    spec_hash: str
+    seed: int
+    version: str
+    progress: Progress | None
+    summary: dict[str, Any] | None
+    error: str | None
+    created_at: datetime
+    started_at: datetime | None
+    finished_at: datetime | None
+
+
+class RunPublic(RunBrief):
+    """One run in full."""
+
+    spec: dict[str, Any] = Field(description="The SpecimenSpec as JSON (with its name).")
+    status_history: list[StatusChange]
+    estimated_cells: int
+    estimated_seconds: float
+    job_timeout_s: int
+    worker_name: str | None
+    wall_time_s: float | None
+    updated_at: datetime
+    links: RunLinks
+
+
+class RunsPublic(BaseModel):
+    data: list[RunBrief]
+    count: int = Field(description="Runs matching the filters (all pages).")
+    limit: int
+    offset: int
+
+
+class RunSubmitted(BaseModel):
+    """Answer to POST /api/simulations: 202 for a new run, 200 for an archived identical one."""
+
+    id: str
+    url: str
+    status: RunStatus
+    cached: bool = Field(description="True: an identical spec was already run by this solver version.")
+    spec_hash: str
+    version: str
+    summary: dict[str, Any] | None = None
+
+
+class PresetPublic(BaseModel):
+    name: str
+    description: str
+    width_mm: float
+    height_mm: float
+    spec: dict[str, Any] = Field(description="The full SpecimenSpec JSON of the preset.")
+
+
+class PresetsPublic(BaseModel):
+    data: list[PresetPublic]
+    count: int
+
+
+class Health(BaseModel):
+    status: Literal["ok", "degraded"]
+    database: bool
+    redis: bool
+    workers: int = Field(description="RQ workers registered on the queue.")
+    queue: str
+    queued_jobs: int | None
+    version: str
+
+
+class Curve(BaseModel):
+    columns: dict[str, str] = Field(description="Column name -> unit.")
+    n_rows: int
+    data: dict[str, list[float]]
+
+
+class FrameBrief(BaseModel):
+    index: int
+    strain: float
+    stress_mpa: float
+    is_peak: bool
+
+
+class FramesPublic(BaseModel):
+    data: list[FrameBrief]
+    count: int
+
+
+class FramePublic(FrameBrief):
+    n_facets: int
+    n_cells: int
+    crack_width: list[float] = Field(description="Crack opening per facet (mm), n_facets values.")
+    displacement: list[float] = Field(
+        description="Per body u, v (mm), θ (rad) interleaved: 3·n_cells values "
+                    "[u0, v0, θ0, u1, ...].")
+    displacement_components: list[str] = ["u_mm", "v_mm", "theta_rad"]
+
+
+class Message(BaseModel):
+    detail: str

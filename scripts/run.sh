@@ -1,0 +1,97 @@
+#!/usr/bin/env bash
+# `make run`: apply the archive's migrations, find or start Redis, then serve the API and
+# UI with uvicorn on http://127.0.0.1:8000 and start $WORKERS RQ workers. Ctrl-C stops all.
+#
+# Environment (all optional): WORKERS (1), HOST (127.0.0.1), PORT (8000), DATABASE_URL
+# (SQLite file data/mesocrete.db), REDIS_URL (else 127.0.0.1:6379 if it answers, else a
+# private redis-server on 127.0.0.1:$PRIVATE_REDIS_PORT), NUMBA_CACHE_DIR, NUMBA_NUM_THREADS
+# (default: CPU count / WORKERS), plus every Settings field of backend/core/config.py.
+# docker-compose.yml runs the same three commands (tests/service/test_compose.py checks it):
+MIGRATE_CMD="python -m backend.migrate"
+API_CMD="uvicorn backend.main:app"
+WORKER_CMD="python -m worker"
+
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT="$PWD"
+BIN="$ROOT/.venv/bin"
+WORKERS="${WORKERS:-1}"
+HOST="${HOST:-127.0.0.1}"
+PORT="${PORT:-8000}"
+PRIVATE_REDIS_PORT="${PRIVATE_REDIS_PORT:-6390}"
+
+[[ "$WORKERS" =~ ^[0-9]+$ ]] || { echo "WORKERS must be a number, got '$WORKERS'" >&2; exit 2; }
+mkdir -p "$ROOT/data"
+export DATABASE_URL="${DATABASE_URL:-sqlite:///$ROOT/data/mesocrete.db}"
+export NUMBA_CACHE_DIR="${NUMBA_CACHE_DIR:-$ROOT/data/numba-cache}"
+if [ -z "${NUMBA_NUM_THREADS:-}" ] && [ "$WORKERS" -gt 0 ]; then
+  cpus="$(nproc 2>/dev/null || echo 1)"
+  threads=$(( cpus / WORKERS )); [ "$threads" -ge 1 ] || threads=1
+  export NUMBA_NUM_THREADS="$threads"   # workers x threads <= cores (results do not depend on it)
+fi
+export PATH="$BIN:$PATH"
+
+pids=()
+stop_all() {
+  trap - INT TERM EXIT
+  echo; echo "stopping ..."
+  # RQ workers treat the first TERM as a warm shutdown (finish the job); the second as cold.
+  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done
+  for _ in $(seq 1 20); do
+    alive=0; for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
+    [ "$alive" = 0 ] && break; sleep 0.25
+  done
+  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done
+  sleep 1
+  for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null || true; done
+  wait 2>/dev/null || true
+}
+trap stop_all INT TERM EXIT
+
+answers() { (exec 3<>"/dev/tcp/$1/$2") 2>/dev/null; }
+
+if [ -n "${REDIS_URL:-}" ]; then
+  echo "Redis: REDIS_URL=$REDIS_URL"
+elif answers 127.0.0.1 6379; then
+  export REDIS_URL="redis://127.0.0.1:6379/0"
+  echo "Redis: the server on 127.0.0.1:6379"
+else
+  if ! command -v redis-server >/dev/null; then
+    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+      echo "Redis: installing Debian's redis-server package ..."
+      apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq redis-server >/dev/null
+    else
+      echo "No Redis is reachable on 127.0.0.1:6379 and redis-server is not installed." >&2
+      echo "Install it (Debian/Ubuntu: sudo apt-get install redis-server; macOS: brew install redis)," >&2
+      echo "or point REDIS_URL at a running server, then run 'make run' again." >&2
+      exit 1
+    fi
+  fi
+  mkdir -p "$ROOT/data/redis"
+  redis-server --bind 127.0.0.1 --port "$PRIVATE_REDIS_PORT" --dir "$ROOT/data/redis" \
+    --appendonly yes --maxmemory-policy noeviction --save "" --daemonize no \
+    --logfile "$ROOT/data/redis/redis.log" &
+  pids+=($!)
+  for _ in $(seq 1 40); do answers 127.0.0.1 "$PRIVATE_REDIS_PORT" && break; sleep 0.25; done
+  answers 127.0.0.1 "$PRIVATE_REDIS_PORT" || { echo "private redis-server did not start (see data/redis/redis.log)" >&2; exit 1; }
+  export REDIS_URL="redis://127.0.0.1:$PRIVATE_REDIS_PORT/0"
+  echo "Redis: private redis-server on 127.0.0.1:$PRIVATE_REDIS_PORT (data/redis)"
+fi
+
+echo "Archive: ${DATABASE_URL%%\?*}"
+$MIGRATE_CMD
+
+for i in $(seq 1 "$WORKERS"); do
+  $WORKER_CMD &
+  pids+=($!)
+done
+$API_CMD --host "$HOST" --port "$PORT" &
+pids+=($!)
+echo "mesocrete: http://$HOST:$PORT (API /api, docs /docs), $WORKERS worker(s); Ctrl-C stops all"
+
+# Stop everything as soon as any part exits (or on Ctrl-C, through the trap).
+set +e
+wait -n
+status=$?
+echo "a service exited (status $status)" >&2
+exit "$status"

@@ -1,0 +1,150 @@
+"""Fixtures for the service tests, against the real services of this machine:
+Redis on 127.0.0.1:6379 (database 13, flushed before and after) and PostgreSQL on
+127.0.0.1:5432 (a database of our own, created and dropped here). Every test module that
+uses ``archive`` runs once on SQLite and once on PostgreSQL."""
+
+from __future__ import annotations
+
+import os
+import socket
+import uuid
+from dataclasses import dataclass
+
+import pytest
+from redis import Redis
+
+REDIS_URL = os.environ.get("TEST_REDIS_URL", "redis://127.0.0.1:6379/13")
+PG_ADMIN_URL = os.environ.get("TEST_PG_ADMIN_URL", "postgresql://postgres@127.0.0.1:5432/test")
+
+#: A specimen the real solver finishes in about a second (50 cells, mortar only, to the peak).
+SMALL_SPEC = {
+    "name": "tiny",
+    "geometry": {"width_mm": 20, "height_mm": 40, "cell_size_mm": 4},
+    "aggregates": {"enabled": False},
+    "loading": {"deliver": "peak"},
+}
+
+#: One that runs for minutes (the full softening branch): for canceling a running job.
+LONG_SPEC = {
+    "name": "long",
+    "geometry": {"width_mm": 25, "height_mm": 50, "cell_size_mm": 2.5},
+    "aggregates": {"enabled": False},
+    "loading": {"deliver": "full"},
+}
+
+
+def spec_variant(base: dict, **geometry) -> dict:
+    """``base`` with a fresh random seed (so no earlier test's archived run is a cache hit)."""
+    import copy
+    import random
+
+    spec = copy.deepcopy(base)
+    spec["geometry"] = {**spec["geometry"], "seed": random.randrange(2**32), **geometry}
+    return spec
+
+
+def _reachable(host: str, port: int) -> bool:
+    try:
+        with socket.create_connection((host, port), timeout=1):
+            return True
+    except OSError:
+        return False
+
+
+@pytest.fixture(scope="session")
+def redis_url() -> str:
+    if not _reachable("127.0.0.1", 6379):
+        pytest.skip("Redis is not reachable on 127.0.0.1:6379 (run scripts/ensure-services.sh)")
+    connection = Redis.from_url(REDIS_URL)
+    connection.flushdb()
+    yield REDIS_URL
+    connection.flushdb()
+    connection.close()
+
+
+@pytest.fixture(scope="session")
+def postgres_url() -> str:
+    if not _reachable("127.0.0.1", 5432):
+        pytest.skip("PostgreSQL is not reachable on 127.0.0.1:5432")
+    import psycopg
+
+    name = f"mesocrete_test_{os.getpid()}_{uuid.uuid4().hex[:6]}"
+    with psycopg.connect(PG_ADMIN_URL, autocommit=True) as admin:
+        admin.execute(f'CREATE DATABASE "{name}"')
+    yield f"postgresql+psycopg://postgres@127.0.0.1:5432/{name}"
+    with psycopg.connect(PG_ADMIN_URL, autocommit=True) as admin:
+        admin.execute(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
+
+
+def fresh_database_url(kind: str, request, tmp_path_factory) -> str:
+    if kind == "sqlite":
+        return f"sqlite:///{tmp_path_factory.mktemp('archive') / 'mesocrete.db'}"
+    return request.getfixturevalue("postgres_url")
+
+
+@pytest.fixture(scope="session", params=["sqlite", "postgresql"])
+def archive(request, tmp_path_factory, redis_url) -> str:
+    """A migrated archive (one per backend and session); tests make their own runs."""
+    from backend.migrate import upgrade
+
+    url = fresh_database_url(request.param, request, tmp_path_factory)
+    upgrade(url)
+    return url
+
+
+@dataclass
+class Service:
+    database_url: str
+    redis_url: str
+    queue_name: str
+    client: object            # fastapi TestClient
+    app: object
+    queue: object
+
+    def burst(self) -> None:
+        """Run every queued job in this process with a real RQ SimpleWorker."""
+        from rq import SimpleWorker
+        from rq.serializers import JSONSerializer
+
+        SimpleWorker([self.queue], connection=self.queue.connection,
+                     serializer=JSONSerializer).work(burst=True)
+
+
+def service_env(monkeypatch, *, database_url: str, redis_url: str, queue_name: str,
+                **extra: str) -> None:
+    from backend.core.config import get_settings
+
+    monkeypatch.setenv("DATABASE_URL", database_url)
+    monkeypatch.setenv("REDIS_URL", redis_url)
+    monkeypatch.setenv("QUEUE_NAME", queue_name)
+    monkeypatch.setenv("PROGRESS_INTERVAL_S", "0.05")
+    for key, value in extra.items():
+        monkeypatch.setenv(key, value)
+    get_settings.cache_clear()
+
+
+@pytest.fixture
+def queue_name() -> str:
+    return f"test-{uuid.uuid4().hex[:8]}"
+
+
+@pytest.fixture
+def service(archive, redis_url, queue_name, monkeypatch):
+    """The app on ``archive`` with a queue of its own (emptied afterwards)."""
+    from fastapi.testclient import TestClient
+
+    from backend.core.config import Settings, get_settings
+    from backend.main import create_app
+
+    service_env(monkeypatch, database_url=archive, redis_url=redis_url, queue_name=queue_name)
+    app = create_app(Settings())
+    with TestClient(app) as client:
+        yield Service(archive, redis_url, queue_name, client, app, app.state.queue)
+    app.state.queue.empty()
+    get_settings.cache_clear()
+
+
+def submit(client, spec: dict, **fields) -> dict:
+    response = client.post("/api/simulations", json={"spec": spec, **fields})
+    assert response.status_code in (200, 202), response.text
+    return response.json()

@@ -1,0 +1,59 @@
+"""``python -m worker``: an RQ worker on the configured queue, JSON serializer.
+
+The numba kernels are compiled (or loaded from the cache) once, by ``warm_up()``, before
+the worker starts: RQ's default Worker forks a work-horse per job, and the fork inherits
+the compiled dispatchers, so a job does not compile again (checked by
+tests/service/test_worker_process.py through ``job.meta['numba_compilations']``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import socket
+import time
+import uuid
+
+from rq import SimpleWorker, Worker
+from rq.serializers import JSONSerializer
+
+from backend.core.config import get_settings
+from backend.jobqueue import connect_redis, make_queue
+
+log = logging.getLogger("worker")
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m worker", description=__doc__)
+    parser.add_argument("--burst", action="store_true", help="exit when the queue is empty")
+    parser.add_argument("--simple", action="store_true",
+                        help="run jobs in this process (no fork; stop commands do not work)")
+    parser.add_argument("--no-warm-up", action="store_true", help="skip compiling the kernels")
+    parser.add_argument("--name", help="worker name (default: host.pid.random)")
+    parser.add_argument("--log-level", default=os.environ.get("LOG_LEVEL", "INFO"))
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=args.log_level.upper(),
+                        format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+
+    settings = get_settings()
+    redis = connect_redis(settings.redis_url)
+    queue = make_queue(redis, settings.queue_name)
+
+    if not args.no_warm_up:
+        from mesocrete.simulation import warm_up
+
+        started = time.perf_counter()
+        warm_up()
+        log.info("numba kernels ready in %.1f s", time.perf_counter() - started)
+
+    worker_class = SimpleWorker if args.simple else Worker
+    name = args.name or f"{socket.gethostname()}.{os.getpid()}.{uuid.uuid4().hex[:6]}"
+    worker = worker_class([queue], connection=redis, serializer=JSONSerializer, name=name)
+    log.info("worker %s on queue %r (%s), archive %s", name, queue.name,
+             settings.redis_url, settings.database_url.split("@")[-1])
+    worker.work(burst=args.burst, logging_level=args.log_level.upper(), with_scheduler=False)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,218 @@
+"""RQ jobs. ``run_simulation(run_id)`` is enqueued by name by the backend.
+
+The job loads the spec from the archive, marks the run running, runs the solver with
+progress throttled into ``job.meta`` (``job.save_meta()``) and mirrored on the run row,
+then persists the result idempotently (``backend.crud.save_result``: arrays first, the run
+row last, one transaction, unique run id in ``run_results``). On an exception it stores a
+short human message on the run and re-raises, so RQ records the failure too.
+
+This module imports no solver code at import time: the backend's failure callback path and
+``rq info`` can import it cheaply; ``mesocrete.simulation`` is imported inside the job.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import gzip
+import json
+import logging
+import math
+import time
+from typing import Any
+
+from redis.exceptions import RedisError
+from rq import get_current_job
+from rq.timeouts import JobTimeoutException
+from sqlalchemy.exc import IntegrityError, SQLAlchemyError
+
+from backend import crud
+from backend.core.config import get_settings
+from backend.core.db import session_factory
+from backend.models import Run
+
+log = logging.getLogger(__name__)
+
+PROGRESS_KEYS = ("fraction", "strain", "stress_mpa", "elapsed_s", "eta_s", "stage")
+
+
+def _sessions():
+    return session_factory(get_settings().database_url)
+
+
+def _json_number(value: Any) -> Any:
+    if isinstance(value, str) or value is None or isinstance(value, bool):
+        return value
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        return str(value)
+    return number if math.isfinite(number) else None
+
+
+def _json_clean(value: Any) -> Any:
+    """Plain JSON values (numpy scalars and arrays converted, NaN/Inf -> None)."""
+    if isinstance(value, dict):
+        return {str(k): _json_clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_clean(v) for v in value]
+    if hasattr(value, "tolist"):
+        return _json_clean(value.tolist())
+    if isinstance(value, (int, str, bool)) or value is None:
+        return value
+    return _json_number(value)
+
+
+class ProgressReporter:
+    """The solver's ``on_progress``: at most one write per ``interval_s`` (plus the final
+    one) to ``job.meta['progress']`` and the run row. A failed progress write is logged
+    and skipped, never fatal."""
+
+    def __init__(self, job, sessions, run_id: str, interval_s: float):
+        self.job, self.sessions, self.run_id, self.interval_s = job, sessions, run_id, interval_s
+        self.last_write = -math.inf
+        self.last: dict[str, Any] | None = None
+        self.writes = 0
+
+    def __call__(self, progress: dict[str, Any]) -> None:
+        self.last = {k: _json_number(progress.get(k)) for k in PROGRESS_KEYS if k in progress}
+        now = time.monotonic()
+        if now - self.last_write < self.interval_s and (self.last.get("fraction") or 0) < 1:
+            return
+        self.last_write = now
+        self.write(self.last)
+
+    def write(self, progress: dict[str, Any]) -> None:
+        self.writes += 1
+        if self.job is not None:
+            try:
+                self.job.meta["progress"] = progress
+                self.job.meta["progress_writes"] = self.writes
+                self.job.save_meta()
+            except RedisError as exc:
+                log.warning("run %s: progress to Redis failed: %s", self.run_id, exc)
+        try:
+            with self.sessions() as session:
+                crud.update_progress(session, run_id=self.run_id, progress=progress)
+        except SQLAlchemyError as exc:
+            log.warning("run %s: progress to the archive failed: %s", self.run_id, exc)
+
+
+@contextlib.contextmanager
+def count_numba_compilations():
+    """Counts numba compilations and disk-cache loads inside the block: ``[n]``. Both take
+    numba's global compiler lock ("numba:compiler_lock" event; "numba:compile" alone misses
+    cache loads). A simulate() in a fresh process counts hundreds; a job in a work-horse
+    forked from a warmed-up worker counts 0."""
+    counter = [0]
+    try:
+        from numba.core import event
+    except ImportError:  # pragma: no cover
+        yield counter
+        return
+
+    class _Listener(event.Listener):
+        def on_start(self, _event):
+            counter[0] += 1
+
+        def on_end(self, _event):
+            pass
+
+    listener = _Listener()
+    event.register("numba:compiler_lock", listener)
+    try:
+        yield counter
+    finally:
+        event.unregister("numba:compiler_lock", listener)
+
+
+def short_message(exc: BaseException, timeout_s: int | None = None) -> str:
+    if isinstance(exc, JobTimeoutException):
+        return (f"the run exceeded its time limit of {timeout_s} s (from the job's cost "
+                "estimate) and was stopped")
+    text = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+    kind = type(exc).__name__
+    return (f"{kind}: {text}" if text else kind)[:500]
+
+
+def run_simulation(run_id: str) -> dict[str, Any]:
+    """Simulate one archived run; returns a small JSON-able report (RQ keeps it briefly)."""
+    settings = get_settings()
+    sessions = _sessions()
+    job = get_current_job()
+    with sessions() as session:
+        run = session.get(Run, run_id)
+        if run is None:
+            raise LookupError(f"run {run_id} is not in the archive {settings.database_url!r}")
+        if run.status in ("finished", "canceled"):
+            log.info("run %s already %s; nothing to do", run_id, run.status)
+            return {"run_id": run_id, "status": run.status, "skipped": True}
+        spec = crud.run_spec(run)
+        timeout_s = run.job_timeout_s
+        worker_name = job.worker_name if job is not None else None
+        if not crud.mark_running(session, run_id=run_id, worker_name=worker_name):
+            session.refresh(run)
+            return {"run_id": run_id, "status": run.status, "skipped": True}
+
+    reporter = ProgressReporter(job, sessions, run_id, settings.progress_interval_s)
+    try:
+        from mesocrete.io.arrays import curve_to_npz, frame_to_npz, mesh_to_npz
+        from mesocrete.io.mesh_json import mesh_to_compact_dict
+        from mesocrete.simulation import simulate
+
+        started = time.perf_counter()
+        with count_numba_compilations() as compilations:
+            result = simulate(spec, on_progress=reporter)
+        wall = time.perf_counter() - started
+        if job is not None:
+            job.meta["numba_compilations"] = compilations[0]
+            job.meta["simulate_s"] = wall
+            job.save_meta()
+
+        summary = _json_clean(dict(result.summary))
+        mesh_json = json.dumps(_json_clean(mesh_to_compact_dict(result.mesh)),
+                               separators=(",", ":"), allow_nan=False)
+        frames = [crud.FrameBlob(index=int(f.index), strain=float(f.strain),
+                                 stress_mpa=float(f.stress_mpa), is_peak=bool(f.is_peak),
+                                 arrays_npz=frame_to_npz(f)) for f in result.frames]
+        final = {**(reporter.last or {}), "fraction": 1.0, "eta_s": 0.0, "stage": "finished"}
+        with sessions() as session:
+            try:
+                saved = crud.save_result(
+                    session, run_id=run_id, mesh_json_gz=gzip.compress(mesh_json.encode(), 6),
+                    mesh_npz=mesh_to_npz(result.mesh), curve_npz=curve_to_npz(result.curve),
+                    frames=frames, summary=summary,
+                    wall_time_s=_json_number(summary.get("wall_time_s", wall)), progress=final)
+            except IntegrityError:
+                # Another copy of this job persisted concurrently (unique run id / frame).
+                session.rollback()
+                saved = False
+            if not saved:
+                status = session.get(Run, run_id).status
+                log.info("run %s: not persisted, the run is %s", run_id, status)
+                return {"run_id": run_id, "status": status, "persisted": False}
+        return {"run_id": run_id, "status": "finished", "persisted": True,
+                "n_frames": len(frames), "numba_compilations": compilations[0]}
+    except Exception as exc:
+        message = short_message(exc, timeout_s)
+        log.exception("run %s failed: %s", run_id, message)
+        try:
+            with sessions() as session:
+                crud.mark_failed(session, run_id=run_id, message=message)
+        except SQLAlchemyError:
+            log.exception("run %s: could not record the failure", run_id)
+        raise
+
+
+def on_job_failure(job, connection, exc_type, exc_value, traceback) -> None:
+    """RQ failure callback (also run by StartedJobRegistry.cleanup for abandoned jobs,
+    possibly in another process): make sure the run row does not stay queued/running."""
+    run_id = job.id
+    if exc_type is not None and exc_type.__name__ == "AbandonedJobError":
+        message = "the worker running this job stopped responding (abandoned job)"
+    else:
+        message = short_message(exc_value) if exc_value is not None else "the job failed"
+    try:
+        with _sessions()() as session:
+            crud.mark_failed(session, run_id=run_id, message=message)
+    except SQLAlchemyError:
+        log.exception("run %s: could not record the failure", run_id)
