@@ -127,11 +127,13 @@ class Mortar(_Model):
 class Materials(_Model):
     mortar: Mortar = Mortar()
     aggregate_elastic_modulus_mpa: float = Field(
-        50000.0, gt=0, le=1e7,
-        description="Aggregate modulus (MPa). Typical crushed stone (granite, limestone: "
-                    "40–70 GPa); the paper does not give it.")
+        21876.0, gt=0, le=1e7,
+        description="Aggregate modulus (MPa). Paper §3.1: 'the same equations as used for "
+                    "mortar springs are adopted to represent the material properties of the "
+                    "aggregates' and Table 2 gives one E, so the default is the mortar's; "
+                    "aggregates differ by never cracking. Real crushed stone is 40–70 GPa.")
     aggregate_poisson_ratio: float = Field(
-        0.2, ge=0, lt=0.5, description="Aggregate Poisson's ratio (-).")
+        0.18, ge=0, lt=0.5, description="Aggregate Poisson's ratio (-), default as mortar.")
     interface_strength_factor: float = Field(
         0.8, gt=0, le=1.0,
         description="Interface strength / mortar strength (-), paper §3.1: 0.8.")
@@ -149,15 +151,15 @@ class Materials(_Model):
         2.0, gt=0, le=20,
         description="Shear cohesion c = factor·f_t of an uncracked spring (-).")
     friction_angle_deg: float = Field(
-        37.0, ge=0, lt=89,
+        20.0, ge=0, lt=89,
         description="Mohr–Coulomb friction angle φ of mortar and interface springs (deg): "
                     "shear capacity = c·b·t + tan φ·(normal compression).")
     shear_slip_max_mm: float = Field(
-        0.01, gt=0, le=10.0,
+        0.02, gt=0, le=10.0,
         description="Plastic shear slip at which the cohesion of a mortar or interface "
                     "spring is exhausted (mm); the cohesion decays linearly with slip.")
     residual_friction_angle_deg: float = Field(
-        30.0, ge=0, lt=89,
+        10.0, ge=0, lt=89,
         description="Friction angle kept by a cracked spring (deg).")
     density_kg_m3: float = Field(
         2400.0, gt=0, le=30_000,

@@ -34,6 +34,10 @@ from .stiffness import TimeStep, UnstableTimeStepError, stable_time_step
 ENERGY_LIMIT_FACTOR = 2.0
 #: Post-peak, 'peak' runs stop once the stress has fallen below this fraction of the peak.
 PEAK_CONFIRM_FRACTION = 0.9
+#: An increment in which more than this fraction of the softening springs crack is "busy":
+#: the next one is halved (down to loading.min_strain_increment); a quiet one (a quarter of
+#: that, and no sharp stress drop) lets it grow again by 1.5×.
+CRACKING_FRACTION = 0.002
 #: 'modulus' runs stop after this many elastic increments.
 MODULUS_INCREMENTS = 6
 
@@ -224,6 +228,7 @@ def solve(mesh: Mesh, network: Network, spec: SpecimenSpec, *,
     unconverged = 0
     warnings: list[str] = []
     cracked_before = 0
+    previous_stress = 0.0
     started = time.perf_counter()
 
     while True:
@@ -291,10 +296,12 @@ def solve(mesh: Mesh, network: Network, spec: SpecimenSpec, *,
         # ---- adapt the increment: small where springs are cracking ------------------
         new_cracks = cracked - cracked_before
         cracked_before = cracked
-        if post_peak or new_cracks > 0.002 * max(n_softening_springs, 1):
+        busy = CRACKING_FRACTION * max(n_softening_springs, 1)
+        if new_cracks > busy or (post_peak and stress < previous_stress - 0.02 * peak_stress):
             increment = max(increment * 0.5, loading.min_strain_increment)
-        elif new_cracks == 0:
+        elif new_cracks < 0.25 * busy:
             increment = min(increment * 1.5, loading.strain_increment)
+        previous_stress = stress
 
     loop_time = time.perf_counter() - started
     curve = {name: np.array([r[name] for r in rows],
