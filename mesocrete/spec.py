@@ -232,7 +232,11 @@ class Solver(_Model):
         description="Steps between convergence, NaN and energy checks.")
     skip_balanced: bool = Field(
         False,
-        description="Skip bodies already in balance (paper §4 step 7).")
+        description="Skip bodies already in balance (paper §4 step 7): bodies whose own "
+                    "out-of-balance force is negligible rest until a check finds them out "
+                    "of balance again. Measured on C2 to the peak: 10x more steps and 7x "
+                    "the time (frozen bodies lag their neighbours, so relaxation is slower), "
+                    "strength within 0.4 %; hence off by default.")
 
 
 class SpecimenSpec(_Model):

@@ -62,9 +62,12 @@ def _point_force(dn, ds, kind, kn, ks, tensile_force, yield_deformation, cohesio
 @njit(parallel=True, cache=True)
 def spring_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks, law,
                   tensile_force, yield_deformation, cohesion, tan_friction, tan_residual,
-                  crack_width_max, slip_max, opening, plastic_n, plastic_s, failed,
+                  crack_width_max, slip_max, active, opening, plastic_n, plastic_s, failed,
                   force_n, force_s, delta_n, delta_s, edge_force, spring_work):
     """Update every edge's two integration points from the body displacements (n_bodies, 3).
+
+    An edge between two bodies that are both at rest (active == 0) keeps its forces: its
+    deformation has not changed since it was last computed.
 
     Per point p = 2e + j (in/out): history (opening, plastic_n, plastic_s, failed), forces
     (force_n, force_s), last deformation (delta_n, delta_s), accumulated work on the
@@ -74,6 +77,8 @@ def spring_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks
     for e in prange(len(kn)):
         a = body_a[e]
         b = body_b[e]
+        if active[a] == 0 and active[b] == 0:
+            continue
         nx = normal[e, 0]
         ny = normal[e, 1]
         kind = law[e]
@@ -122,9 +127,9 @@ def spring_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks
 
 
 @njit(parallel=True, cache=True)
-def gather_and_integrate(edge_force, offsets, edge_index, is_b, free, mass, lever, damping,
-                         dt, displacement, velocity, body_force, residual_sq, damping_work,
-                         kinetic):
+def gather_and_integrate(edge_force, offsets, edge_index, is_b, free, active, mass, lever,
+                         damping, dt, displacement, velocity, body_force, residual_sq,
+                         damping_work, kinetic):
     """Sum edge forces on every body; integrate the free ones.
 
     body_force (n_bodies, 3) receives fx, fy, moment; for kinematic bodies (plates) it is
@@ -152,6 +157,8 @@ def gather_and_integrate(edge_force, offsets, edge_index, is_b, free, mass, leve
             continue
         scaled_moment = moment / lever[body]
         residual_sq[body] = fx * fx + fy * fy + scaled_moment * scaled_moment
+        if active[body] == 0:
+            continue  # at rest: in balance, velocity zero (see relax)
         energy = 0.0
         dissipated = 0.0
         for c in range(3):
@@ -187,19 +194,32 @@ def relax(max_steps, ramp_steps, plate_step, top, tolerance, check_every,
           # network
           body_a, body_b, lever_a, lever_b, normal, kn, ks, law, tensile_force,
           yield_deformation, cohesion, tan_friction, tan_residual, crack_width_max, slip_max,
-          offsets, edge_index, is_b, free, mass, lever, damping, dt,
+          offsets, edge_index, is_b, free, mass, lever, damping, dt, skip_balanced,
           # state (in/out)
           displacement, velocity, body_force, opening, plastic_n, plastic_s, failed,
           force_n, force_s, delta_n, delta_s, edge_force, spring_work,
-          residual_sq, damping_work, kinetic, external_work):
+          residual_sq, damping_work, kinetic, external_work, active):
     """Move the top plate down by plate_step per step for ramp_steps steps, then hold it
     and relax until the out-of-balance norm ≤ tolerance · |plate reaction|.
+
+    skip_balanced (paper §4 step 7): at every check, a free body whose own out-of-balance
+    force is below tolerance·|reaction|/(3·sqrt(n_free)) — so that all resting bodies
+    together stay within a third of the criterion — and that moves slowly is put at rest:
+    it is not integrated and its edges to other resting bodies are not recomputed, until a
+    later check finds it out of balance again. Its last kinetic energy is booked as
+    damping. active (n_bodies,) uint8: 1 = integrated/recomputed.
 
     external_work: 1-element array, accumulated. Returns (steps, status, residual ratio).
     """
     status = STATUS_MAX_ITERATIONS
     ratio = np.inf
     steps = 0
+    n_free = 0
+    for i in range(len(free)):
+        if free[i]:
+            n_free += 1
+    for i in range(len(active)):
+        active[i] = 1
     for step in range(max_steps):
         moving = step < ramp_steps
         reaction_before = body_force[top, 1]
@@ -207,9 +227,10 @@ def relax(max_steps, ramp_steps, plate_step, top, tolerance, check_every,
             displacement[top, 1] -= plate_step
         spring_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks, law,
                       tensile_force, yield_deformation, cohesion, tan_friction,
-                      tan_residual, crack_width_max, slip_max, opening, plastic_n, plastic_s,
-                      failed, force_n, force_s, delta_n, delta_s, edge_force, spring_work)
-        gather_and_integrate(edge_force, offsets, edge_index, is_b, free, mass, lever,
+                      tan_residual, crack_width_max, slip_max, active, opening, plastic_n,
+                      plastic_s, failed, force_n, force_s, delta_n, delta_s, edge_force,
+                      spring_work)
+        gather_and_integrate(edge_force, offsets, edge_index, is_b, free, active, mass, lever,
                              damping, dt, displacement, velocity, body_force, residual_sq,
                              damping_work, kinetic)
         if moving:
@@ -229,4 +250,28 @@ def relax(max_steps, ramp_steps, plate_step, top, tolerance, check_every,
             if steps >= ramp_steps and ratio <= tolerance:
                 status = STATUS_CONVERGED
                 break
+            if skip_balanced:
+                _update_resting(free, active, residual_sq, kinetic, damping_work, velocity,
+                                tolerance * scale / (3.0 * np.sqrt(max(n_free, 1))))
+    for i in range(len(active)):
+        active[i] = 1
     return steps, status, ratio
+
+
+@njit(cache=True)
+def _update_resting(free, active, residual_sq, kinetic, damping_work, velocity, threshold):
+    """Put balanced, slow bodies at rest; wake every body that is out of balance again."""
+    limit = threshold * threshold
+    for i in range(len(free)):
+        if not free[i]:
+            continue
+        if residual_sq[i] <= limit:
+            if active[i] == 1:
+                damping_work[i] += kinetic[i]  # its remaining motion is taken out
+                kinetic[i] = 0.0
+                velocity[i, 0] = 0.0
+                velocity[i, 1] = 0.0
+                velocity[i, 2] = 0.0
+                active[i] = 0
+        else:
+            active[i] = 1

@@ -71,6 +71,7 @@ class SolverState:
     damping_work: np.ndarray
     kinetic: np.ndarray
     external_work: np.ndarray = field(default_factory=lambda: np.zeros(1))
+    active: np.ndarray = field(default_factory=lambda: np.ones(0, np.uint8))
 
     @classmethod
     def zeros(cls, network: Network) -> "SolverState":
@@ -81,7 +82,8 @@ class SolverState:
             plastic_s=np.zeros(ns), failed=np.zeros(ns, np.int8), force_n=np.zeros(ns),
             force_s=np.zeros(ns), delta_n=np.zeros(ns), delta_s=np.zeros(ns),
             edge_force=np.zeros((ne, 4)), spring_work=np.zeros(ns),
-            residual_sq=np.zeros(nb), damping_work=np.zeros(nb), kinetic=np.zeros(nb))
+            residual_sq=np.zeros(nb), damping_work=np.zeros(nb), kinetic=np.zeros(nb),
+            active=np.ones(nb, np.uint8))
 
     # --- energies (N·mm) ----------------------------------------------------------------
     def stored_energy(self) -> float:
@@ -102,7 +104,7 @@ class SolverState:
 
 def relax(network: Network, state: SolverState, timestep: TimeStep, *, max_steps: int,
           ramp_steps: int = 0, plate_step: float = 0.0, tolerance: float,
-          check_every: int, damping: float,
+          check_every: int, damping: float, skip_balanced: bool = False,
           energy_limit_factor: float = ENERGY_LIMIT_FACTOR) -> tuple[int, int, float]:
     """One call of the relaxation kernel; returns (steps, status, residual ratio)."""
     n = network
@@ -113,10 +115,10 @@ def relax(network: Network, state: SolverState, timestep: TimeStep, *, max_steps
         n.body_a, n.body_b, n.lever_a, n.lever_b, n.normal, n.kn, n.ks, n.law,
         n.tensile_force, n.yield_deformation, n.cohesion, n.tan_friction, n.tan_residual,
         n.crack_width_max, n.slip_max, n.body_edge_offsets, n.body_edge_index, n.body_edge_is_b,
-        n.free, timestep.mass, n.lever, damping, timestep.dt,
+        n.free, timestep.mass, n.lever, damping, timestep.dt, skip_balanced,
         s.displacement, s.velocity, s.body_force, s.opening, s.plastic_n, s.plastic_s,
         s.failed, s.force_n, s.force_s, s.delta_n, s.delta_s, s.edge_force, s.spring_work,
-        s.residual_sq, s.damping_work, s.kinetic, s.external_work)
+        s.residual_sq, s.damping_work, s.kinetic, s.external_work, s.active)
 
 
 def check_status(status: int, steps: int, timestep: TimeStep) -> None:
@@ -238,7 +240,8 @@ def solve(mesh: Mesh, network: Network, spec: SpecimenSpec, *,
         steps, status, ratio = relax(
             network, state, timestep, max_steps=ramp_steps + solver.max_iterations,
             ramp_steps=ramp_steps, plate_step=plate_step, tolerance=solver.tolerance,
-            check_every=solver.check_every, damping=solver.damping)
+            check_every=solver.check_every, damping=solver.damping,
+            skip_balanced=solver.skip_balanced)
         total_steps += steps
         check_status(status, total_steps, timestep)
         if status == kernels.STATUS_MAX_ITERATIONS:

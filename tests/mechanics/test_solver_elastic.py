@@ -62,7 +62,7 @@ def _spring_forces_for(network, displacement):
     kernels.spring_forces(
         state.displacement, n.body_a, n.body_b, n.lever_a, n.lever_b, n.normal, n.kn, n.ks,
         n.law, n.tensile_force, n.yield_deformation, n.cohesion, n.tan_friction,
-        n.tan_residual, n.crack_width_max, n.slip_max, state.opening, state.plastic_n, state.plastic_s,
+        n.tan_residual, n.crack_width_max, n.slip_max, state.active, state.opening, state.plastic_n, state.plastic_s,
         state.failed, state.force_n, state.force_s, state.delta_n, state.delta_s,
         state.edge_force, state.spring_work)
     return state
