@@ -92,6 +92,25 @@ def archive(request, tmp_path_factory, redis_url) -> str:
     return url
 
 
+def _burst_worker_class():
+    from rq import SimpleWorker
+
+    class BurstWorker(SimpleWorker):
+        """SimpleWorker without the pubsub command thread: in-process tests send no stop
+        commands, and rq's unsubscribe can wait up to 60 s for that thread's read."""
+
+        def subscribe(self):
+            self.pubsub_thread = None
+
+        def unsubscribe(self):
+            pass
+
+    return BurstWorker
+
+
+BurstWorker = _burst_worker_class()
+
+
 @dataclass
 class Service:
     database_url: str
@@ -103,11 +122,10 @@ class Service:
 
     def burst(self) -> None:
         """Run every queued job in this process with a real RQ SimpleWorker."""
-        from rq import SimpleWorker
         from rq.serializers import JSONSerializer
 
-        SimpleWorker([self.queue], connection=self.queue.connection,
-                     serializer=JSONSerializer).work(burst=True)
+        BurstWorker([self.queue], connection=self.queue.connection,
+                    serializer=JSONSerializer).work(burst=True)
 
 
 def service_env(monkeypatch, *, database_url: str, redis_url: str, queue_name: str,
