@@ -195,7 +195,10 @@ class Loading(_Model):
         description="Post-peak: stop when the stress falls below this fraction of the "
                     "peak (-).")
     max_strain: float = Field(
-        0.01, gt=0, le=0.2, description="Stop at this axial strain in any case (-).")
+        0.005, gt=0, le=0.2,
+        description="Stop at this axial strain in any case (-). 2.5× the usual strain at "
+                    "peak: far enough to show the softening branch and the residual "
+                    "(frictional) plateau, which can stay above stop_stress_fraction.")
     n_frames: int = Field(
         20, ge=0, le=500,
         description="Frames (crack width per facet, displacement per body) recorded at "
