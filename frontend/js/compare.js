@@ -35,7 +35,7 @@ export async function mount(container, { params }) {
   message.textContent = `${ok.length} run${ok.length === 1 ? "" : "s"} compared` +
     (problems.length ? `; left out: ${problems.map((p) => `${p.run ? p.run.name || p.id : p.id} (${p.problem})`).join(", ")}` : ".");
 
-  const plot = el("div", { id: "compare-plot", class: "curve-plot wide", role: "img",
+  const plot = el("div", { id: "compare-plot", class: "curve-plot wide", role: "figure",
                            "aria-label": "Stress-strain curves of the selected runs with the paper's reference points" });
   const label = (x, i) => `${i + 1}. ${x.run.name || x.run.spec.name || x.id.slice(0, 8)}`;
   const series = ok.map((x, i) => ({ label: label(x, i), curve: x.curve }));

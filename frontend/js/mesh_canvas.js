@@ -218,13 +218,16 @@ export class MeshCanvas {
       const c = cells[n];
       let du = 0, dv = 0, th = 0, cx = 0, cy = 0;
       if (displacement) { du = m * displacement[3 * c]; dv = m * displacement[3 * c + 1]; th = m * displacement[3 * c + 2]; cx = cen[2 * c]; cy = cen[2 * c + 1]; }
+      let x0 = 0, y0 = 0;
       for (let k = off[c]; k < off[c + 1]; k++) {
         const i = idx[k];
         let x = v[2 * i], y = v[2 * i + 1];
         if (displacement) { const dx = x - cx, dy = y - cy; x += du - th * dy; y += dv + th * dx; }
-        if (k === off[c]) path.moveTo(x, y); else path.lineTo(x, y);
+        if (k === off[c]) { path.moveTo(x, y); x0 = x; y0 = y; } else path.lineTo(x, y);
       }
-      path.closePath();
+      // Back to the first vertex with lineTo, not closePath(): in Chromium closePath()
+      // costs time growing with the path's length (20 000 cells: 2–3 s instead of 20 ms).
+      path.lineTo(x0, y0);
     }
     return path;
   }

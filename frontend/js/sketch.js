@@ -20,8 +20,9 @@ export function drawSketch(target, spec) {
   const width = Number(g.width_mm), height = Number(g.height_mm);
   target.replaceChildren();
   if (!(width > 0 && height > 0) || !Number.isFinite(width + height)) {
-    target.append(svg("svg", { viewBox: "0 0 100 40", role: "img", "aria-label": "No sketch: width and height must be positive" },
-      svg("text", { x: 4, y: 20, class: "sketch-note" }, "Enter a positive width and height")));
+    const empty = svg("svg", { viewBox: "0 0 100 40", role: "img", "aria-label": "No sketch: width and height must be positive" });
+    empty.append(svg("text", { x: 50, y: 20, "font-size": 5, "text-anchor": "middle", class: "sketch-label" }, "Enter a positive width and height"));
+    target.append(empty);
     return { valid: false };
   }
   const plate = PLATE_HEIGHT * height, overhang = PLATE_OVERHANG * width;

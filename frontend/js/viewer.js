@@ -156,7 +156,7 @@ class RunViewer {
     this.threshold = el("input", { type: "number", id: "crack-threshold", min: "0", step: "any", value: "1e-5" });
     this.outlines = el("select", { id: "outlines" }, ["auto", "on", "off"].map((v) => el("option", { value: v, text: v })));
     this.colorbar = el("div", { class: "colorbar", id: "colorbar" });
-    this.plot = el("div", { id: "curve-plot", class: "curve-plot", role: "img", "aria-label": "Stress-strain curve; click it to jump to the nearest frame" });
+    this.plot = el("div", { id: "curve-plot", class: "curve-plot", role: "figure", "aria-label": "Stress-strain curve; click it to jump to the nearest frame" });
     this.downloads = el("ul", { class: "downloads", id: "downloads" });
 
     const legend = el("ul", { class: "legend", "aria-label": "Phases" },
@@ -165,9 +165,9 @@ class RunViewer {
       el("li", {}, el("span", { class: "swatch", style: "background:#5b6470" }), "loading plates"));
 
     const zoomButtons = el("div", { class: "toolbar-group", role: "group", "aria-label": "Zoom" },
-      el("button", { type: "button", class: "icon", "aria-label": "Zoom in", text: "+", onclick: () => this.meshCanvas.zoomBy(1.25) }),
-      el("button", { type: "button", class: "icon", "aria-label": "Zoom out", text: "−", onclick: () => this.meshCanvas.zoomBy(0.8) }),
-      el("button", { type: "button", class: "secondary", text: "Reset view", onclick: () => this.meshCanvas.resetView() }));
+      el("button", { type: "button", class: "icon", "aria-label": "Zoom in on the mesh", text: "+", onclick: () => this.meshCanvas.zoomBy(1.25) }),
+      el("button", { type: "button", class: "icon", "aria-label": "Zoom out of the mesh", text: "−", onclick: () => this.meshCanvas.zoomBy(0.8) }),
+      el("button", { type: "button", class: "secondary", text: "Reset view", "aria-label": "Reset the mesh view", onclick: () => this.meshCanvas.resetView() }));
 
     body.replaceChildren(
       el("div", { class: "viewer-grid" },
@@ -209,6 +209,8 @@ class RunViewer {
       this.plot.replaceChildren(el("p", { class: "error", text: "plotly.js is not available at /vendor/plotly.min.js (run scripts/vendor-plotly.sh)." }));
     }
     await this.show(this.initialFrame);
+    this.firstDrawAt = performance.now(); // ms since navigation: fetch + parse + draw
+    this.canvas.dataset.firstDrawAt = this.firstDrawAt.toFixed(0);
     this.prefetch();
   }
 

@@ -1,0 +1,231 @@
+"""Browser tests: Debian's Chromium (Playwright, sync API) against a REAL backend (uvicorn
+subprocess on a free loopback port, SQLite in a tmp dir) and REAL RQ workers
+(``python -m worker`` subprocesses) on Redis database 14 of 127.0.0.1:6379 (flushed
+before and after; no other database is touched).
+
+Chromium: /usr/bin/chromium (``scripts/ensure-chromium.sh`` installs it); the tests skip
+when it is missing. Screenshots go to $SCREENSHOT_DIR (default docs/screenshots).
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+import random
+import socket
+import subprocess
+import sys
+import time
+import uuid
+from pathlib import Path
+
+import httpx
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                 "--disable-component-update", "--disable-sync"]
+REDIS_URL = os.environ.get("BROWSER_TEST_REDIS_URL", "redis://127.0.0.1:6379/14")
+SCREENSHOT_DIR = Path(os.environ.get("SCREENSHOT_DIR", ROOT / "docs" / "screenshots"))
+N_WORKERS = 2
+
+#: A specimen the real solver finishes in a few seconds: 20 × 40 mm, ~130 cells, one
+#: aggregate size, loaded to the peak.
+TINY_SPEC = {
+    "name": "tiny",
+    "geometry": {"width_mm": 20, "height_mm": 40, "cell_size_mm": 2.5},
+    "aggregates": {"enabled": True, "grading": [{"diameter_mm": 8, "percent": 100}], "area_fraction": 0.3},
+    "loading": {"deliver": "peak", "n_frames": 12},
+}
+
+#: The speed check: about 20 000 cells (C1, 100 × 200 mm, 1 mm cells, full grading),
+#: elastic stage only so that the worker finishes it in about half a minute.
+LARGE_SPEC = {
+    "name": "large-20k",
+    "geometry": {"width_mm": 100, "height_mm": 200, "cell_size_mm": 1.0},
+    "loading": {"deliver": "modulus", "n_frames": 3},
+}
+
+
+def spec_variant(base: dict, **geometry) -> dict:
+    """``base`` with a fresh random seed, so no archived run is reused from a cache."""
+    spec = copy.deepcopy(base)
+    spec["geometry"] = {**spec["geometry"], "seed": random.randrange(2**32), **geometry}
+    return spec
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _reachable(host: str, port: int) -> bool:
+    try:
+        with socket.create_connection((host, port), timeout=1):
+            return True
+    except OSError:
+        return False
+
+
+class LiveService:
+    def __init__(self, base_url: str, log_dir: Path):
+        self.base_url = base_url
+        self.log_dir = log_dir
+        self.http = httpx.Client(base_url=base_url, timeout=30)
+
+    def submit(self, spec: dict, **fields) -> str:
+        response = self.http.post("/api/simulations", json={"spec": spec, **fields})
+        assert response.status_code in (200, 202), response.text
+        return response.json()["id"]
+
+    def run(self, run_id: str) -> dict:
+        return self.http.get(f"/api/simulations/{run_id}").json()
+
+    def wait(self, run_id: str, timeout: float = 120, until=("finished", "failed", "canceled")) -> dict:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            run = self.run(run_id)
+            if run["status"] in until:
+                return run
+            time.sleep(0.3)
+        raise AssertionError(f"run {run_id} still {run['status']} after {timeout} s; logs in {self.log_dir}")
+
+
+@pytest.fixture(scope="session")
+def live(tmp_path_factory) -> LiveService:
+    if not _reachable("127.0.0.1", 6379):
+        pytest.skip("Redis is not reachable on 127.0.0.1:6379 (run scripts/ensure-services.sh)")
+    from redis import Redis
+
+    subprocess.run(["bash", str(ROOT / "scripts" / "vendor-plotly.sh"), sys.executable], check=True, cwd=ROOT)
+    redis = Redis.from_url(REDIS_URL)
+    redis.flushdb()
+    tmp = tmp_path_factory.mktemp("browser-service")
+    port = _free_port()
+    env = {**os.environ,
+           "DATABASE_URL": f"sqlite:///{tmp / 'archive.db'}",
+           "REDIS_URL": REDIS_URL,
+           "QUEUE_NAME": f"browser-{uuid.uuid4().hex[:8]}",
+           "PROGRESS_INTERVAL_S": "0.2",
+           "NUMBA_NUM_THREADS": "1",
+           "PYTHONUNBUFFERED": "1"}
+    subprocess.run([sys.executable, "-m", "backend.migrate"], check=True, cwd=ROOT, env=env)
+    processes = []
+
+    def start(name: str, *args: str):
+        log = open(tmp / f"{name}.log", "w")
+        processes.append((subprocess.Popen([sys.executable, *args], cwd=ROOT, env=env,
+                                           stdout=log, stderr=subprocess.STDOUT), log))
+
+    start("api", "-m", "uvicorn", "backend.main:app", "--host", "127.0.0.1", "--port", str(port),
+          "--log-level", "warning")
+    for i in range(N_WORKERS):
+        start(f"worker-{i}", "-m", "worker", "--name", f"browser-test-{os.getpid()}-{i}")
+    service = LiveService(f"http://127.0.0.1:{port}", tmp)
+    try:
+        deadline = time.monotonic() + 120
+        while True:
+            for process, _ in processes:
+                if process.poll() is not None:
+                    raise RuntimeError(f"a service process exited ({process.args}); logs in {tmp}")
+            try:
+                health = service.http.get("/api/health").json()
+                if health.get("workers", 0) >= N_WORKERS:
+                    break
+            except httpx.HTTPError:
+                pass
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"services not ready after 120 s; logs in {tmp}")
+            time.sleep(0.3)
+        yield service
+    finally:
+        service.http.close()
+        for process, _ in processes:
+            process.terminate()
+        for process, log in processes:
+            try:
+                process.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
+            log.close()
+        redis.flushdb()
+        redis.close()
+
+
+@pytest.fixture(scope="session")
+def large_run(live) -> str:
+    """Id of the ~20 000-cell run, submitted early (see ``finished_runs``)."""
+    return live.submit(spec_variant(LARGE_SPEC))
+
+
+@pytest.fixture(scope="session")
+def finished_runs(live, large_run) -> list[str]:
+    """Two tiny finished runs (submitted through the API) for the viewer and compare tests.
+    Depends on ``large_run`` so the big one is queued right behind them."""
+    ids = [live.submit(spec_variant(TINY_SPEC), name=f"tiny api {i}", tags=["browser-test"])
+           for i in range(2)]
+    for run_id in ids:
+        assert live.wait(run_id)["status"] == "finished"
+    return ids
+
+
+@pytest.fixture(scope="session")
+def browser():
+    if not os.path.exists(CHROMIUM):
+        pytest.skip(f"{CHROMIUM} is missing (run scripts/ensure-chromium.sh)")
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as playwright:
+        browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
+        yield browser
+        browser.close()
+
+
+@pytest.fixture
+def page(browser, live):
+    context = browser.new_context(viewport={"width": 1440, "height": 1000}, base_url=live.base_url)
+    page = context.new_page()
+    page.set_default_timeout(20_000)
+    errors: list[str] = []
+    page.on("pageerror", lambda error: errors.append(str(error)))
+    yield page
+    context.close()
+    assert not errors, f"JavaScript errors on the page: {errors}"
+
+
+def screenshot(page, name: str, **options) -> Path:
+    SCREENSHOT_DIR.mkdir(parents=True, exist_ok=True)
+    path = SCREENSHOT_DIR / f"{name}.png"
+    page.screenshot(path=str(path), **options)
+    return path
+
+
+# Canvas helpers (run in the page) ------------------------------------------------------
+
+COUNT_INK_JS = """(selector) => {
+  const canvas = document.querySelector(selector);
+  const data = canvas.getContext('2d').getImageData(0, 0, canvas.width, canvas.height).data;
+  let ink = 0;
+  for (let i = 0; i < data.length; i += 4)
+    if (data[i] < 250 || data[i + 1] < 250 || data[i + 2] < 250) ink++;
+  return {ink, total: data.length / 4};
+}"""
+
+SNAPSHOT_JS = """(selector) => {
+  const canvas = document.querySelector(selector);
+  const data = canvas.getContext('2d').getImageData(0, 0, canvas.width, canvas.height).data;
+  window.__snapshots = window.__snapshots || [];
+  window.__snapshots.push(data);
+  return window.__snapshots.length - 1;
+}"""
+
+DIFF_JS = """([a, b]) => {
+  const x = window.__snapshots[a], y = window.__snapshots[b];
+  let changed = 0;
+  for (let i = 0; i < x.length; i += 4)
+    if (x[i] !== y[i] || x[i + 1] !== y[i + 1] || x[i + 2] !== y[i + 2]) changed++;
+  return changed;
+}"""

@@ -1,0 +1,100 @@
+"""Drawing speed on a real ~20 000-cell run (C1 size, 1 mm cells, full grading; elastic
+stage): the mesh with its crack field must draw in < 1 s and a slider move must redraw in
+< 100 ms in headless Chromium. Times are taken in the page with performance.now(), after
+a 1-pixel getImageData so that the canvas has really been rasterised. The figures are
+printed and written to build/browser-timings.json."""
+
+from __future__ import annotations
+
+import json
+import statistics
+
+import pytest
+
+from .conftest import ROOT, screenshot
+
+pytestmark = pytest.mark.browser
+
+MEASURE_JS = """async (runId) => {
+  const { MeshCanvas } = await import('/js/mesh_canvas.js');
+  const viewer = window.mesocreteViewer;
+  const n = viewer.frames.length;
+  await Promise.all([...Array(n).keys()].map((k) => viewer.frame(k)));
+  const canvas = document.getElementById('mesh-canvas');
+  const flush = (c) => c.getContext('2d').getImageData(0, 0, 1, 1);
+  const text = await (await fetch(`/api/simulations/${runId}/mesh`)).text();
+  const last = await viewer.frame(n - 1);
+
+  // Slider moves through the viewer (canvas redraw + curve marker), frames cached.
+  const moves = async (count) => {
+    const times = [];
+    for (let i = 0; i < count; i++) {
+      const k = (viewer.index + 1) % n;
+      const t0 = performance.now();
+      await viewer.show(k);
+      flush(canvas);
+      times.push(performance.now() - t0);
+    }
+    return times;
+  };
+  const mc = viewer.meshCanvas;
+  const result = { n_cells: mc.nCells, n_facets: mc.nFacets, n_frames: n,
+                   canvas_px: [canvas.width, canvas.height] };
+  result.slider_ms = await moves(12);
+  mc.setOptions({ threshold: 0 });                  // every opened facet drawn
+  result.cracks_drawn = Number(canvas.dataset.cracks);
+  result.slider_all_cracks_ms = await moves(12);
+  mc.setOptions({ showOutlines: true });            // + all 20 000 cell outlines
+  result.slider_outlines_ms = await moves(8);
+  mc.setOptions({ showOutlines: 'auto', magnification: 200 });   // deformed: rebuild every cell
+  result.slider_deformed_ms = await moves(8);
+  mc.setOptions({ magnification: 0, threshold: 1e-5 });
+
+  // First draw: parse the mesh JSON, build the batches, draw mesh + cracks, rasterise.
+  const first = [];
+  // (after the slider moves, so that the garbage of these probes does not land in them)
+  for (let i = 0; i < 3; i++) {
+    const probe = document.createElement('canvas');
+    probe.style.cssText = `position:absolute;left:0;top:0;width:${canvas.clientWidth}px;height:${canvas.clientHeight}px`;
+    document.body.append(probe);
+    const t0 = performance.now();
+    const mc = new MeshCanvas(probe, JSON.parse(text));
+    mc.scaleMax = viewer.meshCanvas.scaleMax;
+    mc.setFrame(last);
+    flush(probe);
+    first.push(performance.now() - t0);
+    mc.destroy(); probe.remove();
+  }
+
+  result.first_draw_ms = first;
+  result.page_first_draw_after_navigation_ms = viewer.firstDrawAt;
+  // Where the page's first draw waited: the downloads (server + transfer), in ms.
+  result.resource_ms = Object.fromEntries(performance.getEntriesByType('resource')
+    .filter((e) => /\/api\/|plotly/.test(e.name))
+    .map((e) => [e.name.replace(location.origin, '').replace(runId, '{id}'), Math.round(e.duration)]));
+  return result;
+}"""
+
+
+def test_20k_cells_draw_under_1s_and_redraw_under_100ms(page, live, large_run):
+    run = live.wait(large_run, timeout=300)
+    assert run["status"] == "finished", run.get("error")
+    assert run["summary"]["n_cells"] > 19_000
+    page.set_default_timeout(60_000)
+    page.goto(f"/#/run/{large_run}")
+    page.wait_for_selector("#mesh-canvas[data-first-draw-at]")
+    timings = page.evaluate(MEASURE_JS, large_run)
+    screenshot(page, "run-viewer-20k")
+
+    summary = {key: [round(statistics.median(v), 1), round(max(v), 1)] if isinstance(v, list) and key.endswith("_ms") else v
+               for key, v in timings.items()}
+    out = ROOT / "build" / "browser-timings.json"
+    out.parent.mkdir(exist_ok=True)
+    out.write_text(json.dumps({"raw": timings, "median_max": summary}, indent=2))
+    print("\n20k-cell drawing (median, max ms):", json.dumps(summary))
+
+    assert max(timings["first_draw_ms"]) < 1000, timings["first_draw_ms"]
+    assert statistics.median(timings["slider_ms"]) < 100, timings["slider_ms"]
+    assert sorted(timings["slider_ms"])[-2] < 100, timings["slider_ms"]   # one GC pause allowed
+    assert statistics.median(timings["slider_all_cracks_ms"]) < 100, timings["slider_all_cracks_ms"]
+    assert statistics.median(timings["slider_deformed_ms"]) < 100, timings["slider_deformed_ms"]
