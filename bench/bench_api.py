@@ -1,0 +1,214 @@
+"""Benchmark of the web API against a real uvicorn on loopback.
+
+- p50 / p99 latency of POST /api/simulations (new specs: validate, hash, archive, enqueue)
+  and GET /api/simulations/{id} (row + live job state from Redis), 50 concurrent clients
+  (httpx async). Targets: POST p99 < 100 ms, GET p99 < 50 ms.
+- Listing 10 000 archived runs (seeded directly into the database) with filters, one page
+  of 50 with the total count. Target: < 200 ms.
+
+    .venv/bin/python -m bench.bench_api [--clients 50] [--requests 1000]
+        [--database-url URL] [--redis-url redis://127.0.0.1:6379/14]
+
+Uses a fresh SQLite file (or the given database, which it fills with 10 000 rows) and a
+queue of its own on the given Redis (emptied at the end). No worker runs: POSTed jobs
+stay queued. Timings are printed, never asserted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import os
+import random
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import uuid
+from datetime import timedelta
+from pathlib import Path
+
+import httpx
+
+ROOT = Path(__file__).resolve().parents[1]
+SPEC = {"geometry": {"width_mm": 50, "height_mm": 100, "cell_size_mm": 2},
+        "loading": {"deliver": "peak"}}
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _percentile(values: list[float], q: float) -> float:
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, int(round(q * (len(ordered) - 1))))]
+
+
+def seed_archive(database_url: str, n_runs: int) -> None:
+    """Insert n_runs finished runs (mixed presets, tags, names, dates) in bulk."""
+    from sqlalchemy import insert
+
+    from backend.core.db import create_archive_engine
+    from backend.models import Run, RunTag, utc_now
+    from mesocrete.presets import preset, preset_names
+
+    engine = create_archive_engine(database_url)
+    rng = random.Random(1)
+    now = utc_now()
+    statuses = ["finished"] * 7 + ["failed", "canceled", "queued"]
+    runs, tags = [], []
+    for i in range(n_runs):
+        name = rng.choice(preset_names())
+        spec = preset(name).with_seed(i)
+        created = now - timedelta(minutes=n_runs - i)
+        run_id = str(uuid.uuid4())
+        runs.append(dict(
+            id=run_id, name=f"{name} study {i % 100} seed {i}", preset=name,
+            spec_canonical=spec.canonical_json(), spec_label=name, spec_hash=spec.spec_hash(),
+            seed=i, version="bench", status=rng.choice(statuses),
+            status_history=[{"status": "queued", "at": created.isoformat()}],
+            progress={"fraction": 1.0}, summary={"peak_stress_mpa": 28.0 + rng.random()},
+            error=None, client="bench", estimated_cells=5000, estimated_seconds=60.0,
+            job_timeout_s=600, created_at=created, updated_at=created))
+        tags += [dict(run_id=run_id, tag=f"study-{i % 20}"),
+                 dict(run_id=run_id, tag="aspect" if i % 3 else "grading")]
+    with engine.begin() as connection:
+        for start in range(0, len(runs), 2000):
+            connection.execute(insert(Run), runs[start:start + 2000])
+        for start in range(0, len(tags), 4000):
+            connection.execute(insert(RunTag), tags[start:start + 4000])
+    engine.dispose()
+
+
+async def _concurrent(base: str, clients: int, requests: list) -> list[float]:
+    """Run `requests` (callables client -> awaitable response) over `clients` tasks."""
+    latencies: list[float] = []
+    queue: asyncio.Queue = asyncio.Queue()
+    for request in requests:
+        queue.put_nowait(request)
+    limits = httpx.Limits(max_connections=clients, max_keepalive_connections=clients)
+
+    async def client_loop(client: httpx.AsyncClient) -> None:
+        while True:
+            try:
+                request = queue.get_nowait()
+            except asyncio.QueueEmpty:
+                return
+            started = time.perf_counter()
+            response = await request(client)
+            latencies.append(time.perf_counter() - started)
+            if response.status_code >= 400:
+                raise RuntimeError(f"{response.status_code}: {response.text[:200]}")
+
+    async with httpx.AsyncClient(base_url=base, limits=limits, timeout=60) as client:
+        await asyncio.gather(*(client_loop(client) for _ in range(clients)))
+    return latencies
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--clients", type=int, default=50)
+    parser.add_argument("--requests", type=int, default=1000)
+    parser.add_argument("--archive-runs", type=int, default=10_000)
+    parser.add_argument("--database-url")
+    parser.add_argument("--redis-url", default="redis://127.0.0.1:6379/14")
+    args = parser.parse_args(argv)
+
+    from backend.migrate import upgrade
+
+    folder = tempfile.mkdtemp(prefix="mesocrete-bench-")
+    database_url = args.database_url or f"sqlite:///{folder}/bench.db"
+    queue_name = f"bench-{uuid.uuid4().hex[:8]}"
+    upgrade(database_url)
+    started = time.perf_counter()
+    seed_archive(database_url, args.archive_runs)
+    seed_s = time.perf_counter() - started
+
+    port = _free_port()
+    env = {**os.environ, "DATABASE_URL": database_url, "REDIS_URL": args.redis_url,
+           "QUEUE_NAME": queue_name, "MAX_ACTIVE_RUNS_PER_CLIENT": "0", "WRITE_TOKENS": ""}
+    server = subprocess.Popen(
+        [sys.executable, "-m", "uvicorn", "backend.main:app", "--host", "127.0.0.1",
+         "--port", str(port), "--log-level", "warning", "--no-access-log"],
+        cwd=ROOT, env=env)
+    base = f"http://127.0.0.1:{port}"
+    rows: list[tuple[str, str, str, str]] = []
+    try:
+        for _ in range(200):
+            try:
+                if httpx.get(f"{base}/api/health", timeout=1).status_code == 200:
+                    break
+            except httpx.HTTPError:
+                pass
+            time.sleep(0.1)
+        else:
+            raise SystemExit("uvicorn did not start")
+
+        def post_request(seed: int):
+            body = {"spec": {**SPEC, "geometry": {**SPEC["geometry"], "seed": seed}},
+                    "name": f"bench {seed}", "tags": ["bench"]}
+            return lambda client: client.post("/api/simulations", json=body)
+
+        seeds = random.Random(2).sample(range(2**31), args.requests)
+        asyncio.run(_concurrent(base, args.clients, [post_request(s) for s in seeds[:50]]))  # warm
+        post = asyncio.run(_concurrent(base, args.clients, [post_request(s) for s in seeds[50:]]))
+        ids = [r["id"] for r in httpx.get(f"{base}/api/simulations",
+                                          params={"tag": "bench", "limit": 200}).json()["data"]]
+        get = asyncio.run(_concurrent(
+            base, args.clients,
+            [(lambda i: lambda client: client.get(f"/api/simulations/{i}"))(ids[k % len(ids)])
+             for k in range(args.requests)]))
+        for label, values, target in (("POST /api/simulations", post, "p99 < 100 ms"),
+                                      ("GET /api/simulations/{id}", get, "p99 < 50 ms")):
+            rows.append((label, f"{1000 * _percentile(values, 0.5):.1f}",
+                         f"{1000 * _percentile(values, 0.99):.1f}", target))
+
+        filters = {
+            "no filter": {},
+            "status=finished": {"status": "finished"},
+            "preset=C1 & status=finished": {"preset": "C1", "status": "finished"},
+            "tag=study-7 & tag=aspect": {"tag": ["study-7", "aspect"]},
+            "q=study 42": {"q": "study 42"},
+            "created_after (last 1000 min)": {"created_after": "1970-01-01T00:00:00Z"},
+            "offset=9000": {"offset": 9000},
+        }
+        with httpx.Client(base_url=base, timeout=30) as client:
+            for label, params in filters.items():
+                if label.startswith("created_after"):
+                    newest = client.get("/api/simulations", params={"limit": 1}).json()["data"][0]
+                    params = {"created_after": newest["created_at"].replace("Z", "+00:00")}
+                times, count = [], 0
+                for _ in range(11):
+                    t = time.perf_counter()
+                    response = client.get("/api/simulations", params={**params, "limit": 50})
+                    times.append(time.perf_counter() - t)
+                    count = response.json()["count"]
+                rows.append((f"list {label} ({count} match)", f"{1000 * statistics.median(times):.1f}",
+                             f"{1000 * max(times):.1f}", "page < 200 ms"))
+    finally:
+        server.terminate()
+        server.wait(timeout=10)
+        from redis import Redis
+        from rq import Queue
+
+        Queue(queue_name, connection=Redis.from_url(args.redis_url)).empty()
+
+    archive = "SQLite" if database_url.startswith("sqlite") else database_url.split("://")[0]
+    print(f"\nmesocrete API benchmark: {archive} archive of {args.archive_runs} seeded runs "
+          f"(seeded in {seed_s:.1f} s), {args.clients} concurrent clients, "
+          f"{len(post)} POST / {len(get)} GET requests, one uvicorn process, {os.cpu_count()} CPUs")
+    width = max(len(r[0]) for r in rows)
+    print(f"{'request':<{width}}  {'p50/median ms':>13}  {'p99/max ms':>10}  target")
+    for label, p50, p99, target in rows:
+        print(f"{label:<{width}}  {p50:>13}  {p99:>10}  {target}")
+    print("(list rows: median and max of 11 sequential requests)")
+
+
+if __name__ == "__main__":
+    main()
