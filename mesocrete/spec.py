@@ -45,7 +45,9 @@ class Geometry(_Model):
         description="Mean cell size (mm): the square root of the mean Voronoi cell area. "
                     "Ignored when n_cells is given.")
     n_cells: int | None = Field(
-        None, ge=4, description="Target number of Voronoi cells (overrides cell_size_mm).")
+        None, ge=4, le=MAX_CELLS,
+        description=f"Target number of Voronoi cells (overrides cell_size_mm), at most "
+                    f"{MAX_CELLS}.")
     seed: int = Field(0, ge=0, lt=2**32, description="Random seed for nuclei and aggregates.")
 
     @property
@@ -195,10 +197,11 @@ class Loading(_Model):
         description="Post-peak: stop when the stress falls below this fraction of the "
                     "peak (-).")
     max_strain: float = Field(
-        0.005, gt=0, le=0.2,
-        description="Stop at this axial strain in any case (-). 2.5× the usual strain at "
+        0.003, gt=0, le=0.2,
+        description="Stop at this axial strain in any case (-). About twice the strain at "
                     "peak: far enough to show the softening branch and the residual "
-                    "(frictional) plateau, which can stay above stop_stress_fraction.")
+                    "(frictional) plateau, which can stay above stop_stress_fraction and "
+                    "costs much relaxation to follow further.")
     n_frames: int = Field(
         20, ge=0, le=500,
         description="Frames (crack width per facet, displacement per body) recorded at "
