@@ -3,6 +3,7 @@
     mesocrete presets
     mesocrete mesh (SPEC.json | --preset NAME) [--seed N] [--cell-size MM] --out mesh.json
     mesocrete run  (SPEC.json | --preset NAME) [--seed N] [--cell-size MM] [--deliver D] --out DIR
+    mesocrete study convergence (SPEC.json | --preset NAME) [--out DIR] [--quick]
 
 Exit codes: 0 success, 1 the computation failed, 2 bad input (unreadable or invalid
 spec, unknown preset: a field-level message, never a traceback).
@@ -209,6 +210,44 @@ def _add_run_command(subcommands) -> None:
     parser.set_defaults(handler=_run)
 
 
+# --- study -------------------------------------------------------------------------------
+
+def _study_convergence(arguments: argparse.Namespace) -> int:
+    from .studies.convergence import run_convergence_study
+    from .studies.report import print_report, write_outputs
+
+    spec = spec_from_arguments(arguments)
+
+    def on_run(index, total, point, row) -> None:
+        state = (f"{row['wall_time_s']:.1f} s, peak {row['peak_stress_mpa']:.3f} MPa"
+                 if row["status"] == "ok" else f"failed: {row['message']}")
+        print(f"[{index + 1}/{total}] {point.label}: {state}", flush=True)
+
+    result = run_convergence_study(spec, quick=arguments.quick,
+                                   on_run=None if arguments.quiet else on_run)
+    print()
+    print_report(result)
+    paths = write_outputs(result, arguments.out)
+    print(f"\nwrote {', '.join(str(p) for p in paths.values())}")
+    return 0
+
+
+def _add_study_command(subcommands) -> None:
+    parser = subcommands.add_parser("study", help="parameter studies of one specimen")
+    studies = parser.add_subparsers(dest="study", metavar="STUDY", required=True)
+    convergence = studies.add_parser(
+        "convergence", help="speed against error over cell size, load increment, "
+                            "relaxation tolerance and time-step safety (see "
+                            "mesocrete.studies.grid); writes convergence.csv/.json/.html/.txt")
+    add_spec_arguments(convergence)
+    convergence.add_argument("--out", default="convergence-study", metavar="DIR",
+                             help="output directory (default: convergence-study)")
+    convergence.add_argument("--quick", action="store_true",
+                             help="three levels per factor instead of four or five")
+    convergence.add_argument("--quiet", action="store_true", help="no line per run")
+    convergence.set_defaults(handler=_study_convergence)
+
+
 # --- entry point --------------------------------------------------------------------------
 
 def build_parser() -> argparse.ArgumentParser:
@@ -221,6 +260,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_presets_command(subcommands)
     _add_mesh_command(subcommands)
     _add_run_command(subcommands)
+    _add_study_command(subcommands)
     return parser
 
 

@@ -1,0 +1,323 @@
+"""The speed-versus-error study of one specimen (issue 7): run the grid of grid.py, measure
+each run's time and error, find the Pareto fronts, and recommend per question the
+setting that stays below metrics.ERROR_TARGET at the least time.
+
+    result = run_convergence_study(spec, quick=True)
+    result.recommendations["peak"]["settings"]
+
+Recommendation, per question (modulus / peak / full):
+  1. on each solver axis, the cheapest level whose error in the question's quantity is
+     below the target;
+  2. those levels combined into one spec, which is run to verify it (the errors of one
+     factor at a time need not add up);
+  3. of every run on the spec's mesh (default, solver axes, verification, reference)
+     below the target, the one with the least time for that question.
+Cell size is judged apart (the mesh axis, against the finest mesh): the report says how
+strength and peak strain move with it and whether they converge; a cell size is only
+recommended where the quantity has converged to within the target.
+
+Time: every run records its measured wall time (and the share of it up to where a
+'modulus' or 'peak' run would stop), but on a shared machine identical work was measured
+up to 2× apart, so runs are ranked by their work: time_<question>_s = setup time (mesh,
+network, time step) + spring updates up to that question / the median solver rate of
+the study. The measured times are kept beside it (measured_time_<question>_s).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from ..mechanics.solver import SolverError
+from ..spec import SpecimenSpec
+from . import metrics
+from .grid import FACTORS, SOLVER_FACTORS, ConvergenceGrid, StudyPoint, convergence_grid, setting, with_setting
+
+RunCallback = Callable[[int, int, StudyPoint, dict], None]
+
+
+@dataclass
+class StudyResult:
+    grid: ConvergenceGrid
+    rows: list[dict]                   # one per run (see _row), verification runs included
+    recommendations: dict[str, dict]   # question -> recommendation (see recommend)
+    mesh_dependence: dict              # see mesh_dependence
+    pareto: dict[str, list[str]]       # question -> labels on the front, fastest first
+    machine: dict = field(default_factory=dict)
+    wall_time_s: float = 0.0
+
+
+def _simulate(spec: SpecimenSpec):
+    from ..simulation import simulate
+    return simulate(spec)
+
+
+def _row(point: StudyPoint, result) -> dict:
+    s = result.summary
+    curve = result.curve
+    max_strain = point.spec.loading.max_strain
+    setup = s["wall_time_s"] - s["solve_time_s"]
+    fraction = {q: metrics.step_fraction(curve, q, max_strain) for q in metrics.QUESTIONS}
+    measured = {q: setup + s["solve_time_s"] * fraction[q] for q in metrics.QUESTIONS}
+    updates = s["steps"] * s["n_springs"]
+    return {
+        "label": point.label, "factor": point.factor or "", "roles": list(point.roles),
+        "status": "ok", "message": "",
+        "cell_size_mm": setting(point.spec, "cell_size"),
+        "strain_increment": setting(point.spec, "strain_increment"),
+        "tolerance": setting(point.spec, "tolerance"),
+        "time_step_safety": setting(point.spec, "time_step_safety"),
+        "n_cells": s["n_cells"], "n_springs": s["n_springs"], "steps": s["steps"],
+        "spring_updates": updates,
+        "n_increments": s["n_increments"], "unconverged_increments": s["unconverged_increments"],
+        "energy_balance_error": s["energy_balance_error"],
+        "wall_time_s": s["wall_time_s"], "mesh_time_s": s["mesh_time_s"],
+        "solve_time_s": s["solve_time_s"], "setup_time_s": setup,
+        **{f"updates_{q}": updates * fraction[q] for q in metrics.QUESTIONS},
+        **{f"measured_time_{q}_s": measured[q] for q in metrics.QUESTIONS},
+        **metrics.quantities(curve, max_strain),
+        "_curve": {"strain": curve["strain"], "stress_mpa": curve["stress_mpa"],
+                   "iterations": curve["iterations"]},
+    }
+
+
+def _failed_row(point: StudyPoint, error: Exception, seconds: float) -> dict:
+    return {"label": point.label, "factor": point.factor or "", "roles": list(point.roles),
+            "status": "failed", "message": str(error), "wall_time_s": seconds,
+            "cell_size_mm": setting(point.spec, "cell_size"),
+            "strain_increment": setting(point.spec, "strain_increment"),
+            "tolerance": setting(point.spec, "tolerance"),
+            "time_step_safety": setting(point.spec, "time_step_safety")}
+
+
+def run_point(point: StudyPoint) -> dict:
+    started = time.perf_counter()
+    try:
+        result = _simulate(point.spec)
+    except SolverError as error:
+        return _failed_row(point, error, time.perf_counter() - started)
+    return _row(point, result)
+
+
+def _add_errors(row: dict, reference: dict, name: str, max_strain: float) -> None:
+    """Errors of `row` against `reference`, stored as '<metric>_vs_<name>'; the errors
+    against the row's own reference (mesh for the cell-size axis, solver otherwise) are
+    also stored as '<metric>', with 'reference' naming it."""
+    if row["status"] != "ok":
+        return
+    found = metrics.errors(row["_curve"], reference["_curve"], max_strain)
+    own = "mesh" if row["factor"] == "cell_size" else "solver"
+    for key, value in found.items():
+        row[f"{key}_vs_{name}"] = value
+        if name == own:
+            row[key] = value
+    if name == own:
+        row["reference"] = f"{own} reference"
+
+
+def _time_key(question: str) -> str:
+    return f"time_{question}_s"
+
+
+def add_time_estimates(rows: list[dict]) -> float:
+    """time_<question>_s = setup time + spring updates up to that question / the study's
+    median solver rate (spring updates per second); returns that rate.
+
+    Ranking by measured wall time is unreliable on a shared machine (identical work
+    measured 2× apart under load), so the study ranks by work and states it in seconds
+    at one rate; the measured times stay in measured_time_<question>_s."""
+    ok = [r for r in rows if r["status"] == "ok"]
+    rate = float(np.median([r["spring_updates"] / max(r["solve_time_s"], 1e-9) for r in ok]))
+    for r in ok:
+        r["rate_updates_per_s"] = rate
+        for q in metrics.QUESTIONS:
+            r[_time_key(q)] = r["setup_time_s"] + r[f"updates_{q}"] / rate
+    return rate
+
+
+def _error(row: dict, question: str, reference: str = "solver") -> float:
+    value = row.get(f"{metrics.QUESTION_METRIC[question]}_vs_{reference}")
+    return float("nan") if value is None else value
+
+
+def own_error(row: dict, question: str) -> float:
+    """Error in the question's quantity against the row's own reference."""
+    value = row.get(metrics.QUESTION_METRIC[question])
+    return float("nan") if value is None else value
+
+
+def pareto_front(rows: list[dict], question: str) -> list[str]:
+    """Labels of the runs that no other run beats in both time and error (each against
+    its own reference), fastest first."""
+    candidates = [r for r in rows if r["status"] == "ok" and math.isfinite(own_error(r, question))]
+    candidates.sort(key=lambda r: (r[_time_key(question)], own_error(r, question)))
+    front, best = [], math.inf
+    for r in candidates:
+        if own_error(r, question) < best:
+            front.append(r["label"])
+            best = own_error(r, question)
+    return front
+
+
+def mesh_dependence(rows: list[dict], target: float = metrics.ERROR_TARGET) -> dict:
+    """How strength, strain at peak and modulus move with the cell size (coarse → fine),
+    and whether each converges: the change between the two finest meshes below target."""
+    series = sorted([r for r in rows if r["status"] == "ok" and
+                     (r["factor"] == "cell_size" or r["label"] == "default")],
+                    key=lambda r: -r["cell_size_mm"])
+    table = [{key: r[key] for key in ("label", "cell_size_mm", "n_cells", "peak_stress_mpa",
+                                      "strain_at_peak", "initial_modulus_mpa",
+                                      "time_full_s")} for r in series]
+    verdict = {}
+    for quantity in ("peak_stress_mpa", "strain_at_peak", "initial_modulus_mpa"):
+        values = [r[quantity] for r in series]
+        changes = [metrics.relative(a, b) for a, b in zip(values[:-1], values[1:])]
+        spread = (max(values) - min(values)) / abs(values[-1]) if values and values[-1] else math.nan
+        converged = bool(changes) and changes[-1] < target
+        verdict[quantity] = {"values": values, "changes": changes, "spread": spread,
+                             "converged": converged}
+    lines = []
+    names = {"peak_stress_mpa": "strength", "strain_at_peak": "strain at peak",
+             "initial_modulus_mpa": "initial modulus"}
+    sizes = ", ".join(f"{r['cell_size_mm']:.3g}" for r in series)
+    for quantity, v in verdict.items():
+        if not v["changes"]:
+            continue
+        steps = ", ".join(f"{100 * c:.1f} %" for c in v["changes"])
+        state = ("converges: the last refinement changes it by less than "
+                 f"{100 * target:g} %" if v["converged"] else
+                 f"does NOT converge over cell sizes {sizes} mm: the last refinement still "
+                 f"changes it by {100 * v['changes'][-1]:.1f} %")
+        lines.append(f"{names[quantity]}: {', '.join(_fmt(x) for x in v['values'])} "
+                     f"(changes per refinement {steps}; spread {100 * v['spread']:.1f} %) — {state}")
+    return {"series": table, "verdict": verdict, "statement": lines,
+            "note": "one seed per cell size: each size is a different Voronoi tessellation "
+                    "and aggregate layout, so the changes hold mesh-to-mesh scatter as well "
+                    "as the resolution effect"}
+
+
+def _fmt(x: float) -> str:
+    return f"{x:.4g}"
+
+
+def recommend(grid: ConvergenceGrid, rows: list[dict], question: str,
+              target: float = metrics.ERROR_TARGET) -> dict:
+    """Step 1 of the module docstring: per solver factor, the cheapest level below the
+    target; returns {'levels': {factor: value}, 'spec': SpecimenSpec} (not yet run)."""
+    levels = {}
+    for factor in SOLVER_FACTORS:
+        axis = [r for r in rows if r["status"] == "ok" and
+                (r["factor"] == factor or r["label"] == "default")]
+        good = [r for r in axis if _error(r, question) < target]
+        if good:
+            best = min(good, key=lambda r: r[_time_key(question)])
+            levels[factor] = best[_setting_key(factor)]
+        else:
+            levels[factor] = setting(grid.solver_reference.spec, factor)
+    spec = grid.base
+    for factor, value in levels.items():
+        spec = with_setting(spec, factor, value)
+    return {"levels": levels, "spec": spec}
+
+
+def _setting_key(factor: str) -> str:
+    return "cell_size_mm" if factor == "cell_size" else factor
+
+
+def _same_settings(row: dict, levels: dict) -> bool:
+    return all(math.isclose(row[_setting_key(f)], v, rel_tol=1e-9) for f, v in levels.items()) \
+        and math.isclose(row["cell_size_mm"], levels.get("cell_size", row["cell_size_mm"]))
+
+
+def run_convergence_study(spec: SpecimenSpec, *, quick: bool = False,
+                          on_run: RunCallback | None = None,
+                          target: float = metrics.ERROR_TARGET) -> StudyResult:
+    """Run the whole study (compile time excluded: kernels are warmed up first)."""
+    from ..simulation import warm_up
+
+    started = time.perf_counter()
+    warm_up()
+    grid = convergence_grid(spec, quick=quick)
+    rows: list[dict] = []
+    total = len(grid.points)
+    for index, point in enumerate(grid.points):
+        row = run_point(point)
+        rows.append(row)
+        if on_run is not None:
+            on_run(index, total, point, row)
+
+    solver_reference = next(r for r in rows if r["label"] == "solver reference")
+    mesh_reference = next(r for r in rows if "mesh reference" in r["roles"])
+    for ref in (solver_reference, mesh_reference):
+        if ref["status"] != "ok":
+            raise SolverError(f"the {ref['label']} run failed, so no errors can be measured: "
+                              f"{ref['message']}")
+    max_strain = grid.base.loading.max_strain
+    add_time_estimates(rows)
+    for row in rows:
+        _add_errors(row, solver_reference, "solver", max_strain)
+        _add_errors(row, mesh_reference, "mesh", max_strain)
+
+    # Verify the combined recommendation of each question (one run per distinct setting).
+    plans = {q: recommend(grid, rows, q, target) for q in metrics.QUESTIONS}
+    for question, plan in plans.items():
+        if any(r["status"] == "ok" and r["factor"] in ("", *SOLVER_FACTORS, "verification")
+               and _same_settings(r, plan["levels"]) for r in rows):
+            continue
+        point = StudyPoint(f"combined for {question}", "verification", None, plan["spec"],
+                           ("verification",))
+        row = run_point(point)
+        row["factor"] = "verification"
+        _add_errors(row, solver_reference, "solver", max_strain)
+        _add_errors(row, mesh_reference, "mesh", max_strain)
+        rows.append(row)
+        if on_run is not None:
+            on_run(len(rows) - 1, len(rows), point, row)
+
+    rate = add_time_estimates(rows)
+    dependence = mesh_dependence(rows, target)
+    recommendations = {}
+    for question in metrics.QUESTIONS:
+        on_mesh = [r for r in rows if r["status"] == "ok" and r["factor"] != "cell_size"]
+        good = [r for r in on_mesh if _error(r, question) < target]
+        best = min(good, key=lambda r: r[_time_key(question)])
+        quantity = {"modulus": "initial_modulus_mpa", "peak": "peak_stress_mpa",
+                    "full": "peak_stress_mpa"}[question]
+        mesh_ok = dependence["verdict"][quantity]["converged"]
+        default_row = next(r for r in rows if r["label"] == "default")
+        mesh_error = _error(default_row, question, "mesh")
+        cell_sizes = [r for r in rows if r["status"] == "ok" and
+                      (r["factor"] == "cell_size" or r["label"] == "default")
+                      and _error(r, question, "mesh") < target]
+        coarsest = min(cell_sizes, key=lambda r: r[_time_key(question)]) if cell_sizes else None
+        recommendations[question] = {
+            "run": best["label"],
+            "settings": {f: best[_setting_key(f)] for f in FACTORS},
+            "time_s": best[_time_key(question)],
+            "error": _error(best, question),
+            "metric": metrics.QUESTION_METRIC[question],
+            "default_time_s": default_row[_time_key(question)],
+            "default_error": _error(default_row, question),
+            "speedup_vs_default": default_row[_time_key(question)] / best[_time_key(question)],
+            "default_mesh_error": mesh_error,
+            "cell_size": (
+                f"the spec's cell size ({grid.base.geometry.mean_cell_size_mm:g} mm) is within "
+                f"{100 * target:g} % of the finest mesh ({100 * mesh_error:.1f} %)"
+                if mesh_error < target else
+                f"the spec's cell size ({grid.base.geometry.mean_cell_size_mm:g} mm) is "
+                f"{100 * mesh_error:.1f} % from the finest mesh "
+                f"({mesh_reference['cell_size_mm']:.3g} mm): "
+                + ("converged in cell size, refine to "
+                   f"{coarsest['cell_size_mm']:.3g} mm" if mesh_ok and coarsest is not None else
+                   "not converged in cell size; the solver settings hold for this mesh, the "
+                   "cell size is part of the model")),
+        }
+    pareto = {q: pareto_front(rows, q) for q in metrics.QUESTIONS}
+    return StudyResult(grid=grid, rows=rows, recommendations=recommendations,
+                       mesh_dependence=dependence, pareto=pareto,
+                       machine={"rate_updates_per_s": rate},
+                       wall_time_s=time.perf_counter() - started)

@@ -1,0 +1,91 @@
+"""The speed-versus-error grid: one factor at a time around the spec, the references at
+the finest levels, levels the spec would refuse left out."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from mesocrete import preset
+from mesocrete.spec import MAX_CELLS, SpecimenSpec
+from mesocrete.studies.grid import (FACTORS, SOLVER_FACTORS, convergence_grid, factor_levels,
+                                    setting, with_setting)
+
+
+def _differences(spec: SpecimenSpec, base: SpecimenSpec) -> list[str]:
+    return [f for f in FACTORS if not math.isclose(setting(spec, f), setting(base, f))]
+
+
+@pytest.mark.parametrize("quick", [False, True])
+def test_one_factor_at_a_time_around_the_spec(quick):
+    grid = convergence_grid(preset("C3"), quick=quick)
+    base = grid.base
+    assert base.loading.deliver == "full"        # one run answers all three questions
+    assert grid.default.spec == base
+    labels = [p.label for p in grid.points]
+    assert len(labels) == len(set(labels))
+    for point in grid.points:
+        if point.factor in FACTORS:
+            assert _differences(point.spec, base) == [point.factor], point.label
+            assert math.isclose(setting(point.spec, point.factor), point.level)
+    # every factor has at least one coarser level than the spec (cheaper run)
+    for factor in FACTORS:
+        values = [setting(p.spec, factor) for p in grid.points if p.factor == factor]
+        assert max(values) > setting(base, factor), factor
+
+
+def test_references_are_the_finest_levels():
+    spec = preset("C3")
+    grid = convergence_grid(spec)
+    reference = grid.solver_reference.spec
+    assert _differences(reference, grid.base) == list(SOLVER_FACTORS)
+    for factor in SOLVER_FACTORS:
+        assert setting(reference, factor) == min(factor_levels(grid.base, factor))
+        # the finest solver level is run only once, inside the reference
+        assert all(setting(p.spec, factor) > setting(reference, factor)
+                   for p in grid.points if p.factor == factor)
+    mesh = grid.mesh_reference
+    assert mesh.factor == "cell_size"
+    assert setting(mesh.spec, "cell_size") == min(factor_levels(grid.base, "cell_size"))
+    assert setting(mesh.spec, "cell_size") < spec.geometry.cell_size_mm
+
+
+def test_quick_grid_is_smaller():
+    assert len(convergence_grid(preset("C2"), quick=True).points) < \
+        len(convergence_grid(preset("C2")).points) <= 14
+
+
+def test_increment_keeps_the_ratio_of_the_smallest_increment():
+    spec = preset("C3")
+    changed = with_setting(spec, "strain_increment", 8e-5)
+    ratio = spec.loading.min_strain_increment / spec.loading.strain_increment
+    assert changed.loading.min_strain_increment == pytest.approx(8e-5 * ratio)
+
+
+def test_cell_size_replaces_a_cell_count():
+    spec = preset("C3", n_cells=300)
+    changed = with_setting(spec, "cell_size", 3.0)
+    assert changed.geometry.n_cells is None and changed.geometry.mean_cell_size_mm == 3.0
+
+
+def test_levels_the_spec_refuses_are_left_out():
+    # near the cell limit no finer mesh is possible: the default is its own mesh reference
+    side = math.sqrt(MAX_CELLS) * 1.0 * 0.95
+    spec = SpecimenSpec.model_validate({"geometry": {"width_mm": side, "height_mm": side,
+                                                     "cell_size_mm": 1.0}})
+    levels = factor_levels(spec, "cell_size")
+    assert all(spec.geometry.area_mm2 / v**2 <= MAX_CELLS for v in levels)
+    assert min(levels) == 1.0
+    grid = convergence_grid(spec)
+    assert "mesh reference" in grid.default.roles
+    # a loose tolerance is capped by the schema's bound (0.1)
+    loose = SpecimenSpec.model_validate({"solver": {"tolerance": 0.01}})
+    assert max(factor_levels(loose, "tolerance")) <= 0.1
+    # the time-step safety never exceeds 1 (the solver refuses it)
+    assert max(factor_levels(spec, "time_step_safety")) == 1.0
+
+
+def test_unknown_factor():
+    with pytest.raises(KeyError, match="unknown factor"):
+        setting(preset("C3"), "damping")
