@@ -4,7 +4,9 @@ subprocess on a free loopback port, SQLite in a tmp dir) and REAL RQ workers
 before and after; no other database is touched).
 
 Chromium: /usr/bin/chromium (``scripts/ensure-chromium.sh`` installs it); the tests skip
-when it is missing. Screenshots go to $SCREENSHOT_DIR (default docs/screenshots).
+when it is missing. Screenshots of every page go to $SCREENSHOT_DIR (default
+build/screenshots, git-ignored, so a test run does not rewrite tracked files); refresh the
+committed ones with ``SCREENSHOT_DIR=docs/screenshots pytest -m browser tests/browser``.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
                  "--disable-component-update", "--disable-sync"]
 REDIS_URL = os.environ.get("BROWSER_TEST_REDIS_URL", "redis://127.0.0.1:6379/14")
-SCREENSHOT_DIR = Path(os.environ.get("SCREENSHOT_DIR", ROOT / "docs" / "screenshots"))
+SCREENSHOT_DIR = Path(os.environ.get("SCREENSHOT_DIR", ROOT / "build" / "screenshots"))
 N_WORKERS = 2
 
 #: A specimen the real solver finishes in a few seconds: 20 × 40 mm, ~130 cells, one
@@ -188,7 +190,8 @@ def browser():
 def page(browser, live):
     context = browser.new_context(viewport={"width": 1440, "height": 1000}, base_url=live.base_url)
     page = context.new_page()
-    page.set_default_timeout(20_000)
+    page.set_default_timeout(30_000)
+    page.set_default_navigation_timeout(60_000)   # the CI box may be busy
     errors: list[str] = []
     page.on("pageerror", lambda error: errors.append(str(error)))
     yield page

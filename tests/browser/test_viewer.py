@@ -50,7 +50,7 @@ def test_slider_changes_the_crack_field(page, live, finished_runs):
     assert cracks > 0
     after = page.evaluate(SNAPSHOT_JS, "#mesh-canvas")
     changed = page.evaluate(DIFF_JS, [before, after])
-    assert changed > 200, f"only {changed} pixels changed between the first and the last frame"
+    assert changed >= 4 * cracks, f"only {changed} pixels changed between the first and the last frame ({cracks} cracks)"
 
     # Arrow keys step one frame; the label and the curve marker follow.
     page.keyboard.press("ArrowLeft")
