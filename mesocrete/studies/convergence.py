@@ -177,7 +177,10 @@ def mesh_dependence(rows: list[dict], target: float = metrics.ERROR_TARGET) -> d
         values = [r[quantity] for r in series]
         changes = [metrics.relative(a, b) for a, b in zip(values[:-1], values[1:])]
         spread = (max(values) - min(values)) / abs(values[-1]) if values and values[-1] else math.nan
-        converged = bool(changes) and changes[-1] < target
+        # converged: the three finest meshes agree (the last two refinements each change
+        # it by less than the target); one small change alone can be chance, since each
+        # cell size is a different random mesh
+        converged = len(changes) >= 2 and max(changes[-2:]) < target
         verdict[quantity] = {"values": values, "changes": changes, "spread": spread,
                              "converged": converged}
     lines = []
@@ -188,10 +191,10 @@ def mesh_dependence(rows: list[dict], target: float = metrics.ERROR_TARGET) -> d
         if not v["changes"]:
             continue
         steps = ", ".join(f"{100 * c:.1f} %" for c in v["changes"])
-        state = ("converges: the last refinement changes it by less than "
+        state = ("converges: the last two refinements change it by less than "
                  f"{100 * target:g} %" if v["converged"] else
-                 f"does NOT converge over cell sizes {sizes} mm: the last refinement still "
-                 f"changes it by {100 * v['changes'][-1]:.1f} %")
+                 f"does NOT converge over cell sizes {sizes} mm: the last two refinements "
+                 f"change it by {', '.join(f'{100 * c:.1f} %' for c in v['changes'][-2:])}")
         lines.append(f"{names[quantity]}: {', '.join(_fmt(x) for x in v['values'])} "
                      f"(changes per refinement {steps}; spread {100 * v['spread']:.1f} %) — {state}")
     return {"series": table, "verdict": verdict, "statement": lines,
@@ -282,9 +285,12 @@ def run_convergence_study(spec: SpecimenSpec, *, quick: bool = False,
     dependence = mesh_dependence(rows, target)
     recommendations = {}
     for question in metrics.QUESTIONS:
-        on_mesh = [r for r in rows if r["status"] == "ok" and r["factor"] != "cell_size"]
+        # the reference is 0 % from itself by definition: it is no candidate
+        on_mesh = [r for r in rows if r["status"] == "ok" and r["factor"] != "cell_size"
+                   and "solver reference" not in r["roles"]]
         good = [r for r in on_mesh if _error(r, question) < target]
-        best = min(good, key=lambda r: r[_time_key(question)])
+        closest = min(on_mesh, key=lambda r: _error(r, question))
+        best = min(good, key=lambda r: r[_time_key(question)]) if good else solver_reference
         quantity = {"modulus": "initial_modulus_mpa", "peak": "peak_stress_mpa",
                     "full": "peak_stress_mpa"}[question]
         mesh_ok = dependence["verdict"][quantity]["converged"]
@@ -295,6 +301,13 @@ def run_convergence_study(spec: SpecimenSpec, *, quick: bool = False,
                       and _error(r, question, "mesh") < target]
         coarsest = min(cell_sizes, key=lambda r: r[_time_key(question)]) if cell_sizes else None
         recommendations[question] = {
+            "found": bool(good),
+            "statement": "" if good else (
+                f"no setting tested reaches {100 * target:g} % in "
+                f"{metrics.QUESTION_METRIC[question]} except the reference itself: the closest "
+                f"is '{closest['label']}' at {100 * _error(closest, question):.1f} %; use the "
+                f"reference's settings (or accept that error)"),
+            "closest_run": closest["label"], "closest_error": _error(closest, question),
             "run": best["label"],
             "settings": {f: best[_setting_key(f)] for f in FACTORS},
             "time_s": best[_time_key(question)],

@@ -18,6 +18,8 @@ References (errors are measured against them):
   * solver reference: the spec's mesh with the finest level of every solver factor
     (strain_increment, tolerance, time_step_safety) at once. The solver axes are measured
     against it, so their errors are numerical errors of the solution procedure alone.
+    The finest level of each solver factor is also run alone (one at a time), so that a
+    difference between the reference and the rest can be traced to one factor.
   * mesh reference: the finest cell size, with the spec's solver settings. The
     cell-size axis is measured against it. A different cell size is a different Voronoi
     tessellation and aggregate layout (same seed, different cells), so this error holds
@@ -188,8 +190,6 @@ def convergence_grid(spec: SpecimenSpec, quick: bool = False) -> ConvergenceGrid
         for value in levels:
             if value == own:
                 continue
-            if factor in SOLVER_FACTORS and value == finest:
-                continue  # only in the solver reference (below)
             roles = (factor,)
             if factor == "cell_size" and value == finest:
                 roles = (factor, "mesh reference")

@@ -74,6 +74,9 @@ def recommendation_lines(result: StudyResult) -> list[str]:
     lines = []
     for question, rec in result.recommendations.items():
         s = rec["settings"]
+        if not rec["found"]:
+            lines.append(f"{question:>7}: {rec['statement']}; {rec['cell_size']}")
+            continue
         lines.append(
             f"{question:>7}: run '{rec['run']}': strain_increment {s['strain_increment']:.3g}, "
             f"tolerance {s['tolerance']:.3g}, time_step_safety {s['time_step_safety']:.3g} — "

@@ -80,10 +80,17 @@ def test_pareto_front_is_monotone(study):
 def test_recommendations_meet_the_target_at_least_time(study):
     result, _ = study
     for question, rec in result.recommendations.items():
-        assert rec["error"] < metrics.ERROR_TARGET
-        on_mesh = [r for r in result.rows if r["factor"] != "cell_size"
-                   and own_error(r, question) < metrics.ERROR_TARGET]
-        assert rec["time_s"] == min(r[f"time_{question}_s"] for r in on_mesh)
+        candidates = [r for r in result.rows if r["factor"] != "cell_size"
+                      and "solver reference" not in r["roles"]]
+        good = [r for r in candidates if own_error(r, question) < metrics.ERROR_TARGET]
+        assert rec["found"] == bool(good)
+        if good:
+            assert rec["error"] < metrics.ERROR_TARGET
+            assert rec["time_s"] == min(r[f"time_{question}_s"] for r in good)
+            assert rec["run"] != "solver reference"
+        else:   # said plainly, with the closest run
+            assert "no setting tested reaches" in rec["statement"]
+            assert rec["closest_error"] == min(own_error(r, question) for r in candidates)
         assert set(rec["settings"]) == {"cell_size", "strain_increment", "tolerance",
                                         "time_step_safety"}
         assert "cell size" in rec["cell_size"]

@@ -42,9 +42,9 @@ def test_references_are_the_finest_levels():
     assert _differences(reference, grid.base) == list(SOLVER_FACTORS)
     for factor in SOLVER_FACTORS:
         assert setting(reference, factor) == min(factor_levels(grid.base, factor))
-        # the finest solver level is run only once, inside the reference
-        assert all(setting(p.spec, factor) > setting(reference, factor)
-                   for p in grid.points if p.factor == factor)
+        # the finest level is also run alone, so a difference can be traced to one factor
+        assert min(setting(p.spec, factor) for p in grid.points if p.factor == factor) \
+            == setting(reference, factor)
     mesh = grid.mesh_reference
     assert mesh.factor == "cell_size"
     assert setting(mesh.spec, "cell_size") == min(factor_levels(grid.base, "cell_size"))
@@ -53,7 +53,7 @@ def test_references_are_the_finest_levels():
 
 def test_quick_grid_is_smaller():
     assert len(convergence_grid(preset("C2"), quick=True).points) < \
-        len(convergence_grid(preset("C2")).points) <= 14
+        len(convergence_grid(preset("C2")).points) <= 16
 
 
 def test_increment_keeps_the_ratio_of_the_smallest_increment():

@@ -1,0 +1,149 @@
+"""`make bench` = `python -m bench`: every benchmark module, one table.
+
+    .venv/bin/python -m bench [--quick] [--only mesh,solver,...] [--markdown] [--json PATH]
+
+Sections (module): mesh (bench_mesh), solver (bench_solver), compile (bench_compile),
+runs (bench_runs), stability (bench_stability), api (bench_api), viewer
+(bench_viewer). --quick: the 48 000-cell solver mesh, the C1 and C5 full runs, the slow
+stability cases and the 20 000-cell viewer run are skipped, the API runs fewer requests.
+Each section that fails prints a row with its error instead of stopping the table.
+The machine (CPU, nproc, load average before and after) is printed above the table; the
+figures of docs/BENCHMARKS.md come from this command.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import statistics
+import subprocess
+import sys
+import time
+import traceback
+
+from bench.table import Row, load_average, machine, markdown, text
+
+
+def mesh_rows(quick: bool) -> list[Row]:
+    from bench import bench_mesh
+    from mesocrete.geometry import build_mesh
+    from mesocrete.presets import preset
+
+    build_mesh(preset("C3"))        # compile or load the kernels in this process
+    runs = 3 if quick else 5
+    out, baseline = [], None
+    for label, make_spec in bench_mesh.CASES:
+        times, stats = bench_mesh.time_case(make_spec, runs)
+        median = statistics.median(times)
+        baseline = baseline or median
+        out.append(Row("mesh", f"build_mesh {label}", median, "s", median / baseline,
+                       f"{stats['n_cells']} cells, median of {runs}; ratio vs the first case"))
+    first = bench_mesh.first_call_times()
+    for label, t in first.items():
+        out.append(Row("mesh", f"first build_mesh (C3), {label}", t["first"], "s", None,
+                       f"fresh process; import {t['import']:.2f} s, second build {t['warm']:.3f} s"))
+    return out
+
+
+def solver_rows(quick: bool) -> list[Row]:
+    from bench import bench_solver
+    return bench_solver.rows(quick, repeats=3 if quick else 5)
+
+
+def compile_rows(quick: bool) -> list[Row]:
+    from bench import bench_compile
+    return bench_compile.rows(quick)
+
+
+def run_rows(quick: bool) -> list[Row]:
+    from bench import bench_runs
+    return bench_runs.rows(quick)
+
+
+def stability_rows(quick: bool) -> list[Row]:
+    from bench import bench_stability
+    return bench_stability.rows(quick)
+
+
+_API_ROW = re.compile(r"^(?P<label>\S.*?)\s{2,}(?P<p50>[\d.]+)\s{2,}(?P<p99>[\d.]+)\s{2,}(?P<target>.*)$")
+
+
+def api_rows(quick: bool) -> list[Row]:
+    """bench_api prints its own table; its rows are parsed into this one."""
+    try:
+        import bench.bench_api  # noqa: F401
+    except ImportError as error:
+        return [Row("api", "API latencies", None, "ms", None, f"bench_api missing: {error}")]
+    arguments = ["--requests", "300", "--archive-runs", "2000"] if quick else []
+    run = subprocess.run([sys.executable, "-m", "bench.bench_api", *arguments],
+                         capture_output=True, text=True, timeout=900)
+    if run.returncode != 0:
+        return [Row("api", "API latencies", None, "ms", None,
+                    f"bench_api failed: {(run.stderr or run.stdout).strip().splitlines()[-1:]}")]
+    lines = run.stdout.strip().splitlines()
+    header = next(i for i, line in enumerate(lines) if line.startswith("request"))
+    context = next((line for line in lines if line.startswith("mesocrete API benchmark")), "")
+    out = []
+    for line in lines[header + 1:]:
+        match = _API_ROW.match(line)
+        if match:
+            out.append(Row("api", match["label"], float(match["p50"]), "ms", None,
+                           f"p50 (list: median); p99 (list: max) {match['p99']} ms; "
+                           f"target {match['target']}"))
+    if out:
+        out[0].note += f"; {context.removeprefix('mesocrete API benchmark: ')}"
+    return out
+
+
+def viewer_rows(quick: bool) -> list[Row]:
+    from bench import bench_viewer
+    return bench_viewer.rows(quick)
+
+
+SECTIONS = {"mesh": mesh_rows, "solver": solver_rows, "compile": compile_rows,
+            "runs": run_rows, "stability": stability_rows, "api": api_rows,
+            "viewer": viewer_rows}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m bench", description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="skip the longest measurements")
+    parser.add_argument("--only", help=f"comma-separated sections: {', '.join(SECTIONS)}")
+    parser.add_argument("--markdown", action="store_true", help="print the table as markdown")
+    parser.add_argument("--json", metavar="PATH", help="also write the rows and machine as JSON")
+    arguments = parser.parse_args(argv)
+    names = [n.strip() for n in arguments.only.split(",")] if arguments.only else list(SECTIONS)
+    unknown = [n for n in names if n not in SECTIONS]
+    if unknown:
+        parser.error(f"unknown section(s) {', '.join(unknown)}; choose from {', '.join(SECTIONS)}")
+
+    info = machine()
+    started = time.perf_counter()
+    rows: list[Row] = []
+    timings = {}
+    for name in names:
+        print(f"[bench] {name} ...", file=sys.stderr, flush=True)
+        t = time.perf_counter()
+        try:
+            rows.extend(SECTIONS[name](arguments.quick))
+        except Exception as error:  # noqa: BLE001 — one failing section must not hide the rest
+            traceback.print_exc()
+            rows.append(Row(name, "FAILED", None, "", None, f"{type(error).__name__}: {error}"))
+        timings[name] = time.perf_counter() - t
+    info["load_average_after"] = load_average()
+    info["bench_wall_time_s"] = time.perf_counter() - started
+    print(f"mesocrete benchmarks{' (--quick)' if arguments.quick else ''}: {info['cpu']}, "
+          f"nproc {info['nproc']}, Python {info['python']}; load average (1, 5, 15 min) "
+          f"{info['load_average']} before, {info['load_average_after']} after; "
+          f"{info['bench_wall_time_s']:.0f} s")
+    print(markdown(rows) if arguments.markdown else text(rows))
+    if arguments.json:
+        with open(arguments.json, "w") as handle:
+            json.dump({"machine": info, "section_time_s": timings, "quick": arguments.quick,
+                       "rows": [r.as_dict() for r in rows]}, handle, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,61 @@
+"""Wall time of full runs of the paper specimens C1–C5 (preset specs as they are:
+2 mm cells, loading.deliver 'full'), one run each (they are long), in one process after
+warm_up() so that compilation is not counted (bench_compile reports it). `quick` skips
+C1 and C5, the two longest.
+
+    .venv/bin/python -m bench.bench_runs [--quick] [--only C3,C4]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from bench.table import Row, text
+
+PRESETS = ("C1", "C2", "C3", "C4", "C5")
+QUICK_PRESETS = ("C2", "C3", "C4")
+
+
+def rows(quick: bool = False, only: list[str] | None = None) -> list[Row]:
+    from mesocrete import preset
+    from mesocrete.simulation import simulate, warm_up
+
+    warm_up()
+    names = only or (QUICK_PRESETS if quick else PRESETS)
+    out, baseline = [], None
+    for name in names:
+        summary = simulate(preset(name)).summary
+        wall = summary["wall_time_s"]
+        if name == "C3":
+            baseline = wall
+        out.append(Row(
+            "full run", f"{name} ({summary['n_cells']} cells)", wall, "s", None,
+            f"{summary['steps']} steps, {summary['n_increments']} increments, "
+            f"{summary['spring_updates_per_s'] / 1e6:.1f} M updates/s, peak "
+            f"{summary['peak_stress_mpa']:.2f} MPa at {summary['strain_at_peak']:.5f}, "
+            f"energy error {summary['energy_balance_error']:.1e}, mesh "
+            f"{summary['mesh_time_s']:.2f} s"))
+    if baseline is not None:
+        for row in out:
+            row.ratio = row.value / baseline
+            row.note += "; ratio vs C3"
+    skipped = [n for n in PRESETS if n not in names]
+    if skipped and only is None:
+        out.append(Row("full run", ", ".join(skipped), None, "s", None,
+                       "skipped by --quick (the longest runs)"))
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="skip C1 and C5")
+    parser.add_argument("--only", help="comma-separated presets")
+    arguments = parser.parse_args(argv)
+    only = arguments.only.upper().split(",") if arguments.only else None
+    print(text(rows(arguments.quick, only)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
