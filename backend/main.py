@@ -4,9 +4,11 @@
 from __future__ import annotations
 
 from contextlib import asynccontextmanager
+from pathlib import Path
 
+import plotly
 from fastapi import FastAPI, Request
-from fastapi.responses import JSONResponse
+from fastapi.responses import FileResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 from redis.exceptions import RedisError
 from sqlalchemy.exc import OperationalError
@@ -17,6 +19,8 @@ from backend.api.main import api_router
 from backend.core.config import Settings, get_settings
 from backend.core.db import create_archive_engine
 from backend.jobqueue import connect_redis, make_queue
+
+PLOTLY_JS = Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -53,6 +57,14 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return JSONResponse({"detail": "The job queue (Redis) is unavailable"}, status_code=503)
 
     app.include_router(api_router)
+
+    @app.get("/vendor/plotly.min.js", include_in_schema=False)
+    def _plotly_js() -> FileResponse:
+        # The plotly Python package ships plotly.js: the UI works offline, no CDN and no
+        # copy step (scripts/vendor-plotly.sh is only for serving frontend/ elsewhere).
+        return FileResponse(PLOTLY_JS, media_type="text/javascript",
+                            headers={"Cache-Control": "public, max-age=86400"})
+
     if settings.frontend_dir.is_dir():
         # Mounted last: /api and /docs routes match first.
         app.mount("/", StaticFiles(directory=settings.frontend_dir, html=True), name="frontend")

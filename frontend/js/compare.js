@@ -41,7 +41,7 @@ export async function mount(container, { params }) {
   const series = ok.map((x, i) => ({ label: label(x, i), curve: x.curve }));
   container.append(plot);
   if (plotlyReady()) await plotComparison(plot, series);
-  else plot.append(el("p", { class: "error", text: "plotly.js is not available at /vendor/plotly.min.js (run scripts/vendor-plotly.sh)." }));
+  else plot.append(el("p", { class: "error", text: "plotly.js is not available at /vendor/plotly.min.js." }));
 
   const runRows = ok.map((x, i) => {
     const s = x.run.summary || {};

@@ -206,7 +206,7 @@ class RunViewer {
       await plotRunCurve(this.plot, this.curve, this.frames, { preset: this.run.preset });
       onCurveClick(this.plot, (strain) => this.jumpToStrain(strain));
     } else {
-      this.plot.replaceChildren(el("p", { class: "error", text: "plotly.js is not available at /vendor/plotly.min.js (run scripts/vendor-plotly.sh)." }));
+      this.plot.replaceChildren(el("p", { class: "error", text: "plotly.js is not available at /vendor/plotly.min.js." }));
     }
     await this.show(this.initialFrame);
     this.firstDrawAt = performance.now(); // ms since navigation: fetch + parse + draw

@@ -177,8 +177,9 @@ class _FrameKeeper:
 
     def final(self) -> list[Frame]:
         frames = list(self.frames)
-        if self.peak is not None and all(f.strain != self.peak.strain for f in frames):
-            frames.append(self.peak)
+        if self.peak is not None:
+            # The peak frame replaces a regular frame recorded at the same instant.
+            frames = [f for f in frames if f.strain != self.peak.strain] + [self.peak]
         frames.sort(key=lambda f: f.strain)
         for index, frame in enumerate(frames):
             frame.index = index
@@ -231,6 +232,7 @@ def solve(mesh: Mesh, network: Network, spec: SpecimenSpec, *,
     warnings: list[str] = []
     cracked_before = 0
     previous_stress = 0.0
+    fraction = 0.0
     started = time.perf_counter()
 
     while True:
@@ -287,7 +289,9 @@ def solve(mesh: Mesh, network: Network, spec: SpecimenSpec, *,
                 warnings.append(f"reached max_strain {loading.max_strain:g} before the peak")
         elapsed = time.perf_counter() - started
         if on_progress is not None:
-            fraction = _progress_fraction(loading, strain, stress, peak_stress, post_peak, len(rows))
+            # Never backwards: the post-peak estimate can dip when the stress recovers.
+            fraction = max(fraction, _progress_fraction(loading, strain, stress, peak_stress,
+                                                        post_peak, len(rows)))
             on_progress({"fraction": 1.0 if done else fraction, "strain": strain,
                          "stress_mpa": stress, "elapsed_s": elapsed,
                          "eta_s": 0.0 if done else elapsed * (1 - fraction) / max(fraction, 1e-3),

@@ -101,7 +101,6 @@ def live(tmp_path_factory) -> LiveService:
         pytest.skip("Redis is not reachable on 127.0.0.1:6379 (run scripts/ensure-services.sh)")
     from redis import Redis
 
-    subprocess.run(["bash", str(ROOT / "scripts" / "vendor-plotly.sh"), sys.executable], check=True, cwd=ROOT)
     redis = Redis.from_url(REDIS_URL)
     redis.flushdb()
     tmp = tmp_path_factory.mktemp("browser-service")
