@@ -5,6 +5,7 @@
 - ``run_tags``: tags of a run (a table, so a tag filter is a portable indexed EXISTS).
 - ``run_results``: one row per finished run (unique run_id): the mesh (compact JSON,
   gzip) and mesh and curve arrays (compressed npz).
+- ``studies``: parameter studies, each a list of points (label, run id, roles).
 - ``run_frames``: one row per recorded frame (unique run_id + index): crack width per
   facet and displacement per body (compressed npz).
 """
@@ -122,3 +123,18 @@ class RunFrame(Base):
     stress_mpa: Mapped[float] = mapped_column(Float)
     is_peak: Mapped[bool] = mapped_column(Boolean)
     arrays_npz: Mapped[bytes] = mapped_column(LargeBinary)
+
+
+class Study(Base):
+    """A parameter study: its points, each a run of the archive (cached runs shared)."""
+
+    __tablename__ = "studies"
+
+    id: Mapped[str] = mapped_column(String(36), primary_key=True)
+    kind: Mapped[str] = mapped_column(String(32))
+    name: Mapped[str | None] = mapped_column(String(200))
+    base_spec_hash: Mapped[str] = mapped_column(String(64))
+    #: [{label, run_id, roles: [...]}] in plan order
+    points: Mapped[list[Any]] = mapped_column(JSON)
+    client: Mapped[str | None] = mapped_column(String(80))
+    created_at: Mapped[datetime]

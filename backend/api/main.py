@@ -1,8 +1,9 @@
 from fastapi import APIRouter
 
-from backend.api.routes import health, presets, simulations
+from backend.api.routes import health, presets, simulations, studies
 
 api_router = APIRouter(prefix="/api")
 api_router.include_router(health.router)
 api_router.include_router(presets.router)
 api_router.include_router(simulations.router)
+api_router.include_router(studies.router)

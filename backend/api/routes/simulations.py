@@ -100,11 +100,21 @@ def submit_simulation(body: RunCreate, session: SessionDep, queue: QueueDep,
                       response: Response) -> RunSubmitted:
     """Validate, hash, return the archived run for an identical spec and solver version
     (200, `cached: true`), else archive and enqueue a new run (202)."""
-    spec = body.spec
+    submitted = submit_run(session=session, queue=queue, settings=settings, client=client,
+                           spec=body.spec, name=body.name, tags=body.tags)
+    if submitted.cached:
+        response.status_code = 200
+    else:
+        response.headers["Location"] = submitted.url
+    return submitted
+
+
+def submit_run(*, session, queue, settings, client: str, spec, name: str | None,
+               tags: list[str]) -> RunSubmitted:
+    """The archive-or-enqueue step shared by single runs and studies (raises 429/503)."""
     spec_hash, version = spec.spec_hash(), mesocrete.__version__
     cached = crud.find_cached_run(session, spec_hash=spec_hash, version=version)
     if cached is not None:
-        response.status_code = 200
         return RunSubmitted(id=cached.id, url=_url(cached.id), status="finished", cached=True,
                             spec_hash=spec_hash, version=version, summary=cached.summary)
     limit = settings.max_active_runs_per_client
@@ -115,13 +125,12 @@ def submit_simulation(body: RunCreate, session: SessionDep, queue: QueueDep,
                          timeout_min_s=settings.job_timeout_min_s,
                          timeout_max_s=settings.job_timeout_max_s)
     run = crud.create_run(session, run_id=str(uuid.uuid4()), spec=spec, version=version,
-                          name=body.name, tags=body.tags, client=client, cost=cost)
+                          name=name, tags=tags, client=client, cost=cost)
     try:
         enqueue_run(queue, run=run, settings=settings)
     except RedisError as exc:
         crud.mark_failed(session, run_id=run.id, message=f"could not enqueue the job: {exc}")
         raise HTTPException(503, "The job queue (Redis) is unreachable; try again later")
-    response.headers["Location"] = _url(run.id)
     return RunSubmitted(id=run.id, url=_url(run.id), status="queued", cached=False,
                         spec_hash=spec_hash, version=version)
 

@@ -1,0 +1,80 @@
+"""Parameter studies through the API, run by a real RQ worker (SQLite and PostgreSQL)."""
+
+from __future__ import annotations
+
+import pytest
+
+from mesocrete.spec import SpecimenSpec
+from mesocrete.studies.grid import convergence_grid
+
+from .conftest import SMALL_SPEC, spec_variant
+
+
+def _study(service, body: dict) -> dict:
+    response = service.client.post("/api/studies", json=body)
+    assert response.status_code == 202, response.text
+    return response.json()
+
+
+def test_seed_study_fans_out_and_reuses_the_archive(service):
+    spec = spec_variant(SMALL_SPEC)
+    submitted = _study(service, {"kind": "seeds", "spec": spec, "seeds": [1, 2, 3],
+                                 "name": "scatter"})
+    assert [p["label"] for p in submitted["points"]] == ["seed 1", "seed 2", "seed 3"]
+    assert all(not p["run"]["cached"] for p in submitted["points"])
+    service.burst()
+    study = service.client.get(submitted["url"]).json()
+    assert study["count"] == study["finished"] == 3
+    strengths = [run["summary"]["peak_stress_mpa"] for run in study["runs"]]
+    assert len(set(strengths)) == 3  # three different aggregate/cell layouts
+    again = _study(service, {"kind": "seeds", "spec": spec, "seeds": [1, 2, 3]})
+    assert all(p["run"]["cached"] for p in again["points"])
+    assert {p["run"]["id"] for p in again["points"]} == {r["id"] for r in study["runs"]}
+
+
+def test_sweep_of_the_tensile_strength_raises_the_strength(service):
+    spec = spec_variant(SMALL_SPEC)
+    submitted = _study(service, {"kind": "sweep", "spec": spec,
+                                 "parameter": "materials.mortar.tensile_strength_mpa",
+                                 "values": [2.0, 4.0]})
+    service.burst()
+    runs = service.client.get(submitted["url"]).json()["runs"]
+    by_label = {r["label"]: r["summary"]["peak_stress_mpa"] for r in runs}
+    weak = by_label["materials.mortar.tensile_strength_mpa = 2"]
+    strong = by_label["materials.mortar.tensile_strength_mpa = 4"]
+    assert strong > 1.3 * weak
+
+
+@pytest.mark.parametrize("body, message", [
+    ({"parameter": "materials.mortar.colour", "values": [1.0]}, "not a numeric field"),
+    ({"parameter": "geometry.width_mm", "values": [-3.0]}, "geometry.width_mm = -3"),
+    ({"parameter": "geometry.width_mm", "values": []}, "needs a parameter and values"),
+])
+def test_bad_sweeps_are_refused(service, body, message):
+    response = service.client.post("/api/studies",
+                                   json={"kind": "sweep", "spec": SMALL_SPEC, **body})
+    assert response.status_code == 422
+    assert message in response.text
+
+
+def test_convergence_study_reports_errors_against_its_references(service):
+    spec = spec_variant(SMALL_SPEC)
+    grid = convergence_grid(SpecimenSpec.model_validate(spec), quick=True)
+    submitted = _study(service, {"kind": "convergence", "spec": spec, "quick": True})
+    assert [p["label"] for p in submitted["points"]] == [p.label for p in grid.points]
+    service.burst()
+    study = service.client.get(submitted["url"]).json()
+    assert study["finished"] == study["count"] == len(grid.points)
+    by_label = {r["label"]: r for r in study["runs"]}
+    reference = by_label["solver reference"]
+    assert reference["errors"]["strength_error"] == 0.0
+    assert all(r["errors"] is not None for r in study["runs"])
+    strength_errors = [r["errors"]["strength_error"] for r in study["runs"]]
+    assert all(e is not None and e >= 0.0 for e in strength_errors)
+    assert max(strength_errors) > 0.0  # other settings give other answers
+    mesh_reference = next(r for r in study["runs"] if "mesh reference" in r["roles"])
+    assert mesh_reference["errors"]["strength_error"] == 0.0
+
+
+def test_unknown_study_is_404(service):
+    assert service.client.get("/api/studies/nope").status_code == 404
