@@ -45,7 +45,7 @@ class Geometry(_Model):
         description="Mean cell size (mm): the square root of the mean Voronoi cell area. "
                     "Ignored when n_cells is given.")
     n_cells: int | None = Field(
-        None, ge=4, le=MAX_CELLS,
+        None, ge=4,
         description=f"Target number of Voronoi cells (overrides cell_size_mm), at most "
                     f"{MAX_CELLS}.")
     seed: int = Field(0, ge=0, lt=2**32, description="Random seed for nuclei and aggregates.")
@@ -64,6 +64,8 @@ class Geometry(_Model):
 
     @property
     def estimated_cells(self) -> int:
+        if self.n_cells is not None:
+            return self.n_cells
         return int(round(self.area_mm2 / self.mean_cell_size_mm**2))
 
     @model_validator(mode="after")

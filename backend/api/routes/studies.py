@@ -93,22 +93,27 @@ class StudyPublic(BaseModel):
     runs: list[StudyRun]
 
 
+def _invalid(field: str, message: str) -> HTTPException:
+    """A 422 in FastAPI's own shape (detail: [{loc, msg, type}]), so clients show it by field."""
+    return HTTPException(422, [{"loc": ["body", field], "msg": message, "type": "value_error"}])
+
+
 def _with_value(spec: SpecimenSpec, path: str, value: float) -> SpecimenSpec:
     data = spec.model_dump(mode="json")
     node = data
     keys = path.split(".")
     for key in keys[:-1]:
         if not isinstance(node.get(key), dict):
-            raise HTTPException(422, f"parameter {path!r} is not a field of the spec")
+            raise _invalid("parameter", f"parameter {path!r} is not a field of the spec")
         node = node[key]
     if keys[-1] not in node or isinstance(node[keys[-1]], (dict, list, str, bool)):
-        raise HTTPException(422, f"parameter {path!r} is not a numeric field of the spec")
+        raise _invalid("parameter", f"parameter {path!r} is not a numeric field of the spec")
     node[keys[-1]] = int(value) if isinstance(node[keys[-1]], int) else value
     try:
         return SpecimenSpec.model_validate(data)
     except ValidationError as error:
         first = error.errors()[0]
-        raise HTTPException(422, f"{path} = {value:g}: {first['msg']}") from None
+        raise _invalid("values", f"{path} = {value:g}: {first['msg']}") from None
 
 
 def _points(body: StudyCreate) -> list[tuple[str, SpecimenSpec]]:
@@ -116,14 +121,14 @@ def _points(body: StudyCreate) -> list[tuple[str, SpecimenSpec]]:
     if body.kind == "seeds":
         return [(f"seed {seed}", body.spec.with_seed(seed)) for seed in dict.fromkeys(body.seeds)]
     if not body.parameter or not body.values:
-        raise HTTPException(422, "a sweep needs a parameter and values")
+        raise _invalid("parameter", "a sweep needs a parameter and values")
     return [(f"{body.parameter} = {value:g}", _with_value(body.spec, body.parameter, value))
             for value in dict.fromkeys(body.values)]
 
 
 @router.post("", status_code=status.HTTP_202_ACCEPTED, response_model=StudySubmitted,
-             responses={401: {"model": Message}, 422: {"model": Message},
-                        429: {"model": Message}, 503: {"model": Message}})
+             responses={401: {"model": Message}, 429: {"model": Message},
+                        503: {"model": Message}})
 def submit_study(body: StudyCreate, session: SessionDep, queue: QueueDep,
                  settings: SettingsDep, client: WriteClientDep) -> StudySubmitted:
     """Queue every point of the study as a run (archived identical runs are reused)."""
@@ -133,7 +138,7 @@ def submit_study(body: StudyCreate, session: SessionDep, queue: QueueDep,
     else:
         plan = [(label, spec, []) for label, spec in _points(body)]
     if len(plan) > MAX_POINTS:
-        raise HTTPException(422, f"the study has {len(plan)} runs; at most {MAX_POINTS}")
+        raise _invalid("kind", f"the study has {len(plan)} runs; at most {MAX_POINTS}")
     study_id = str(uuid.uuid4())
     label = body.name or body.spec.name or body.kind
     points = []
