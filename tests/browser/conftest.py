@@ -14,7 +14,6 @@ from __future__ import annotations
 import copy
 import os
 import random
-import socket
 import subprocess
 import sys
 import time
@@ -23,6 +22,8 @@ from pathlib import Path
 
 import httpx
 import pytest
+
+from ..network import free_port, reachable
 
 ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM = "/usr/bin/chromium"
@@ -57,20 +58,6 @@ def spec_variant(base: dict, **geometry) -> dict:
     return spec
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def _reachable(host: str, port: int) -> bool:
-    try:
-        with socket.create_connection((host, port), timeout=1):
-            return True
-    except OSError:
-        return False
-
-
 class LiveService:
     def __init__(self, base_url: str, log_dir: Path):
         self.base_url = base_url
@@ -97,14 +84,14 @@ class LiveService:
 
 @pytest.fixture(scope="session")
 def live(tmp_path_factory) -> LiveService:
-    if not _reachable("127.0.0.1", 6379):
+    if not reachable("127.0.0.1", 6379):
         pytest.skip("Redis is not reachable on 127.0.0.1:6379 (run scripts/ensure-services.sh)")
     from redis import Redis
 
     redis = Redis.from_url(REDIS_URL)
     redis.flushdb()
     tmp = tmp_path_factory.mktemp("browser-service")
-    port = _free_port()
+    port = free_port()
     env = {**os.environ,
            "DATABASE_URL": f"sqlite:///{tmp / 'archive.db'}",
            "REDIS_URL": REDIS_URL,
