@@ -38,6 +38,11 @@ PEAK_CONFIRM_FRACTION = 0.9
 #: the next one is halved (down to loading.min_strain_increment); a quiet one (a quarter of
 #: that, and no sharp stress drop) lets it grow again by 1.5×.
 CRACKING_FRACTION = 0.002
+#: A run in which more than this fraction of the increments ended at max_iterations
+#: (out of balance) is refused: its curve is not a quasi-static answer. Once the run has
+#: MIN_INCREMENTS_FOR_CONVERGENCE_CHECK increments, or at its end, whichever comes first.
+MAX_UNCONVERGED_FRACTION = 0.2
+MIN_INCREMENTS_FOR_CONVERGENCE_CHECK = 5
 #: 'modulus' runs stop after this many elastic increments.
 MODULUS_INCREMENTS = 6
 
@@ -297,6 +302,14 @@ def solve(mesh: Mesh, network: Network, spec: SpecimenSpec, *,
                          "eta_s": 0.0 if done else elapsed * (1 - fraction) / max(fraction, 1e-3),
                          "stage": "done" if done else ("post-peak" if post_peak else "loading"),
                          "steps": total_steps, "n_cracked": cracked})
+        if (done or len(rows) >= MIN_INCREMENTS_FOR_CONVERGENCE_CHECK) \
+                and unconverged > MAX_UNCONVERGED_FRACTION * len(rows):
+            raise SolverError(
+                f"relaxation did not converge in {unconverged} of {len(rows)} load increments "
+                f"(out-of-balance ratio {ratio:.2e} > tolerance {solver.tolerance:g} after "
+                f"{solver.max_iterations} iterations): the curve would not be quasi-static; "
+                "raise solver.max_iterations, keep solver.mass_scaling on, or use a coarser "
+                "solver.tolerance")
         if done:
             break
 

@@ -19,7 +19,7 @@ Cases (name: what is hard about it):
   tiny-cells-real-mass         the same mesh without mass scaling: the stable step shrinks
                                with the tiny cells, so relaxation cannot converge within
                                solver.max_iterations (lowered to 2000 to keep it short);
-                               the run must say so in its warnings;
+                               the run must stop with a SolverError that says so;
   slender-C5-modulus / -peak   the 25 × 200 mm prism of paper §5.2 (H/D = 8);
   brittle-mortar (-full)       crack_width_max ten times smaller than the paper's: the
                                tension envelope drops to zero at the peak (w_max < δ_t),
@@ -289,7 +289,7 @@ CASES: tuple[HardCase, ...] = (
     HardCase("tiny-cells", "3 nuclei each ringed by 4 nuclei at 0.05 × the spacing "
              "(hand-built mesh), mortar only, peak", "solved", _tiny_cells),
     HardCase("tiny-cells-real-mass", "the tiny-cells mesh with real masses (no mass "
-             "scaling), max_iterations 2000, modulus", "solved", _tiny_cells_real_mass),
+             "scaling), max_iterations 2000, modulus", "stopped", _tiny_cells_real_mass),
     HardCase("slender-C5-modulus", "C5 25 × 200 mm, 2 mm cells, modulus", "solved",
              _c5("modulus", 2.0)),
     HardCase("slender-C5-peak", "C5 25 × 200 mm, 3 mm cells, peak", "solved",

@@ -84,16 +84,12 @@ def test_the_hand_built_mesh_is_a_partition():
     assert mesh.area.min() / mesh.area.mean() < 0.01
 
 
-def test_tiny_cells_real_mass_warns_when_it_cannot_converge(outcomes):
+def test_tiny_cells_real_mass_stops_when_it_cannot_converge(outcomes):
     outcome = outcomes("tiny-cells-real-mass")
-    assert outcome.details["unconverged_increments"] > 0
-    assert any("max_iterations" in w for w in outcome.warnings)
+    assert outcome.outcome == "stopped"
+    assert "did not converge" in outcome.message and "max_iterations" in outcome.message
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "solver returns a result whose every increment stopped at max_iterations (modulus "
-    "about 1.8x the converged one) with only a warning; expected a SolverError (or "
-    "convergence) — see the issue-7 report"))
 def test_unconverged_relaxation_is_not_returned_as_a_result(outcomes):
     """Tiny cells with real masses, max_iterations 2000, deliver 'modulus': the result
     must either be converged or be refused."""
