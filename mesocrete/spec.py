@@ -232,9 +232,11 @@ class Solver(_Model):
                     "Off: real masses from density.")
     plate_step_fraction: float = Field(
         0.05, gt=0, le=1.0,
-        description="Largest top-plate movement per step as a fraction of a typical "
-                    "spring's cracking deformation (f_t·(h1+h2)/E) (-): how slowly each "
-                    "load increment is applied, so that loading stays quasi-static.")
+        description="Largest top-plate movement per step, at the default time step, as a "
+                    "fraction of a typical spring's cracking deformation (f_t·(h1+h2)/E) "
+                    "(-): how slowly each load increment is applied, so that loading stays "
+                    "quasi-static. It scales with the time step, so the loading rate does "
+                    "not depend on time_step_safety.")
     check_every: int = Field(
         20, ge=1, le=10_000,
         description="Steps between convergence, NaN and energy checks.")

@@ -22,12 +22,14 @@ from typing import Callable
 import numpy as np
 
 from ..geometry.mesh import SIDE_LEFT, SIDE_RIGHT, Mesh
-from ..spec import SpecimenSpec
+from ..spec import Solver, SpecimenSpec
 from . import kernels
 from .laws import LAW_SOFTENING
 from .network import Network
 from .result import CURVE_COLUMNS, Frame
 from .stiffness import TimeStep, UnstableTimeStepError, stable_time_step
+
+DEFAULT_TIME_STEP_SAFETY = Solver.model_fields["time_step_safety"].default
 
 #: Kinetic energy may never exceed this multiple of the work put in (energy balance says
 #: it is at most 1×); beyond it the integration is unstable.
@@ -223,7 +225,11 @@ def solve(mesh: Mesh, network: Network, spec: SpecimenSpec, *,
                 if softening.any() else
                 np.array([materials.mortar.tensile_strength_mpa
                           / materials.mortar.elastic_modulus_mpa * 2 * mesh.height]))
-    plate_step_max = solver.plate_step_fraction * float(np.median(cracking))
+    # ... at the default time step, and in proportion to the step otherwise, so that the
+    # loading rate per unit of (pseudo-)time, and with it the answer, does not depend on
+    # time_step_safety (measured before: C3 post-peak stress 10.0 vs 14.0 MPa at 0.9 vs 0.5).
+    step_ratio = (timestep.dt / timestep.stable_limit) / DEFAULT_TIME_STEP_SAFETY
+    plate_step_max = solver.plate_step_fraction * float(np.median(cracking)) * step_ratio
 
     increment = loading.strain_increment
     strain = 0.0
