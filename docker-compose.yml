@@ -39,7 +39,7 @@ services:
   backend:
     build: .
     # Migrations first, then the API (same commands as scripts/run.sh).
-    command: ["sh", "-c", "python -m backend.migrate && exec uvicorn backend.main:app --host 0.0.0.0 --port 8000"]
+    command: ["sh", "-c", "python -m backend.migrate && exec uvicorn backend.main:app --host 0.0.0.0 --port 8000 --workers 2"]
     environment: *app-environment
     ports:
       - "8000:8000"

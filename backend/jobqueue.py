@@ -7,6 +7,8 @@ The web process never imports the solver: jobs are enqueued as the string
 from __future__ import annotations
 
 import logging
+import math
+import time
 from dataclasses import dataclass, field
 from datetime import timedelta
 from typing import Any
@@ -88,6 +90,22 @@ def job_snapshot(queue: Queue, run_id: str) -> JobSnapshot:
                        meta=job.meta or {}, worker_name=job.worker_name, error=error)
 
 
+#: StartedJobRegistry.cleanup() (which moves jobs of dead workers to the failed registry)
+#: costs several Redis round trips; run it at most this often per process and queue, not on
+#: every GET of an active run. Workers run the same cleanup in their own maintenance.
+REGISTRY_CLEANUP_INTERVAL_S = 5.0
+_last_cleanup: dict[str, float] = {}
+
+
+def cleanup_started_registry(queue: Queue, *, force: bool = False) -> None:
+    now = time.monotonic()
+    if not force and now - _last_cleanup.get(queue.name, -math.inf) < REGISTRY_CLEANUP_INTERVAL_S:
+        return
+    _last_cleanup[queue.name] = now
+    StartedJobRegistry(queue.name, connection=queue.connection,
+                       serializer=JSONSerializer).cleanup()
+
+
 def reconcile(session: Session, *, run: Run, queue: Queue, settings: Settings) -> dict[str, Any] | None:
     """Bring an active run's row in line with its RQ job and return live progress.
 
@@ -101,8 +119,7 @@ def reconcile(session: Session, *, run: Run, queue: Queue, settings: Settings) -
     if run.status not in ("queued", "running"):
         return None
     try:
-        StartedJobRegistry(queue.name, connection=queue.connection,
-                           serializer=JSONSerializer).cleanup()
+        cleanup_started_registry(queue)
         snapshot = job_snapshot(queue, run.id)
     except RedisError as exc:
         log.warning("reconcile %s: Redis unreachable (%s)", run.id, exc)

@@ -2,7 +2,7 @@
 
 - p50 / p99 latency of POST /api/simulations (new specs: validate, hash, archive, enqueue)
   and GET /api/simulations/{id} (row + live job state from Redis), 50 concurrent clients
-  (httpx async). Targets: POST p99 < 100 ms, GET p99 < 50 ms.
+  (raw keep-alive HTTP/1.1 connections, see _Connection). Targets: POST p99 < 100 ms, GET p99 < 50 ms.
 - Listing 10 000 archived runs (seeded directly into the database) with filters, one page
   of 50 with the total count. Target: < 200 ms.
 
@@ -85,28 +85,66 @@ def seed_archive(database_url: str, n_runs: int) -> None:
     engine.dispose()
 
 
+class _Connection:
+    """One keep-alive HTTP/1.1 connection speaking just enough of the protocol for the
+    API's JSON requests. The load generator shares the CPUs with the server under test;
+    a full client (httpx) spends about as much CPU per request as the small handlers it
+    measures, this next to none, so the latencies are the server's, not the client's."""
+
+    def __init__(self, host: str, port: int):
+        self.host, self.port = host, port
+        self.reader: asyncio.StreamReader | None = None
+        self.writer: asyncio.StreamWriter | None = None
+
+    async def request(self, method: str, path: str, body: dict | None = None) -> tuple[int, bytes]:
+        if self.writer is None:
+            self.reader, self.writer = await asyncio.open_connection(self.host, self.port)
+        payload = json.dumps(body).encode() if body is not None else b""
+        head = (f"{method} {path} HTTP/1.1\r\nHost: {self.host}\r\n"
+                f"Content-Length: {len(payload)}\r\n")
+        if body is not None:
+            head += "Content-Type: application/json\r\n"
+        self.writer.write(head.encode() + b"\r\n" + payload)
+        await self.writer.drain()
+        status_line = await self.reader.readline()
+        length, chunked = 0, False
+        while (line := await self.reader.readline()) not in (b"\r\n", b""):
+            name, _, value = line.decode("latin-1").partition(":")
+            if name.lower() == "content-length":
+                length = int(value)
+            elif name.lower() == "transfer-encoding" and "chunked" in value.lower():
+                chunked = True
+        if chunked:
+            raise RuntimeError("chunked responses are not expected from these endpoints")
+        data = await self.reader.readexactly(length)
+        return int(status_line.split()[1]), data
+
+    def close(self) -> None:
+        if self.writer is not None:
+            self.writer.close()
+
+
 async def _concurrent(base: str, clients: int, requests: list) -> list[float]:
-    """Run `requests` (callables client -> awaitable response) over `clients` tasks."""
+    """Send `requests` ((method, path, body) tuples) over `clients` concurrent keep-alive
+    connections, each sending its next request when the previous one has been answered."""
+    host, port = base.removeprefix("http://").split(":")
     latencies: list[float] = []
-    queue: asyncio.Queue = asyncio.Queue()
-    for request in requests:
-        queue.put_nowait(request)
-    limits = httpx.Limits(max_connections=clients, max_keepalive_connections=clients)
+    pending = list(reversed(requests))
 
-    async def client_loop(client: httpx.AsyncClient) -> None:
-        while True:
-            try:
-                request = queue.get_nowait()
-            except asyncio.QueueEmpty:
-                return
-            started = time.perf_counter()
-            response = await request(client)
-            latencies.append(time.perf_counter() - started)
-            if response.status_code >= 400:
-                raise RuntimeError(f"{response.status_code}: {response.text[:200]}")
+    async def client_loop() -> None:
+        connection = _Connection(host, int(port))
+        try:
+            while pending:
+                method, path, body = pending.pop()
+                started = time.perf_counter()
+                status, data = await connection.request(method, path, body)
+                latencies.append(time.perf_counter() - started)
+                if status >= 400:
+                    raise RuntimeError(f"{status}: {data[:200]!r}")
+        finally:
+            connection.close()
 
-    async with httpx.AsyncClient(base_url=base, limits=limits, timeout=60) as client:
-        await asyncio.gather(*(client_loop(client) for _ in range(clients)))
+    await asyncio.gather(*(client_loop() for _ in range(clients)))
     return latencies
 
 
@@ -116,6 +154,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--clients", type=int, default=50)
     parser.add_argument("--requests", type=int, default=1000)
     parser.add_argument("--archive-runs", type=int, default=10_000)
+    parser.add_argument("--processes", type=int, default=1,
+                        help="uvicorn worker processes (make run: API_PROCESSES)")
     parser.add_argument("--database-url")
     parser.add_argument("--redis-url", default="redis://127.0.0.1:6379/14")
     args = parser.parse_args(argv)
@@ -135,7 +175,8 @@ def main(argv: list[str] | None = None) -> None:
            "QUEUE_NAME": queue_name, "MAX_ACTIVE_RUNS_PER_CLIENT": "0", "WRITE_TOKENS": ""}
     server = subprocess.Popen(
         [sys.executable, "-m", "uvicorn", "backend.main:app", "--host", "127.0.0.1",
-         "--port", str(port), "--log-level", "warning", "--no-access-log"],
+         "--port", str(port), "--log-level", "warning", "--no-access-log",
+         "--workers", str(args.processes)],
         cwd=ROOT, env=env)
     base = f"http://127.0.0.1:{port}"
     rows: list[tuple[str, str, str, str]] = []
@@ -153,7 +194,7 @@ def main(argv: list[str] | None = None) -> None:
         def post_request(seed: int):
             body = {"spec": {**SPEC, "geometry": {**SPEC["geometry"], "seed": seed}},
                     "name": f"bench {seed}", "tags": ["bench"]}
-            return lambda client: client.post("/api/simulations", json=body)
+            return ("POST", "/api/simulations", body)
 
         seeds = random.Random(2).sample(range(2**31), args.requests)
         asyncio.run(_concurrent(base, args.clients, [post_request(s) for s in seeds[:50]]))  # warm
@@ -162,7 +203,7 @@ def main(argv: list[str] | None = None) -> None:
                                           params={"tag": "bench", "limit": 200}).json()["data"]]
         get = asyncio.run(_concurrent(
             base, args.clients,
-            [(lambda i: lambda client: client.get(f"/api/simulations/{i}"))(ids[k % len(ids)])
+            [("GET", f"/api/simulations/{ids[k % len(ids)]}", None)
              for k in range(args.requests)]))
         for label, values, target in (("POST /api/simulations", post, "p99 < 100 ms"),
                                       ("GET /api/simulations/{id}", get, "p99 < 50 ms")):
@@ -202,7 +243,8 @@ def main(argv: list[str] | None = None) -> None:
     archive = "SQLite" if database_url.startswith("sqlite") else database_url.split("://")[0]
     print(f"\nmesocrete API benchmark: {archive} archive of {args.archive_runs} seeded runs "
           f"(seeded in {seed_s:.1f} s), {args.clients} concurrent clients, "
-          f"{len(post)} POST / {len(get)} GET requests, one uvicorn process, {os.cpu_count()} CPUs")
+          f"{len(post)} POST / {len(get)} GET requests, {args.processes} uvicorn process(es), "
+          f"{os.cpu_count()} CPUs shared with the load generator")
     width = max(len(r[0]) for r in rows)
     print(f"{'request':<{width}}  {'p50/median ms':>13}  {'p99/max ms':>10}  target")
     for label, p50, p99, target in rows:

@@ -2,7 +2,7 @@
 # `make run`: apply the archive's migrations, find or start Redis, then serve the API and
 # UI with uvicorn on http://127.0.0.1:8000 and start $WORKERS RQ workers. Ctrl-C stops all.
 #
-# Environment (all optional): WORKERS (1), HOST (127.0.0.1), PORT (8000), DATABASE_URL
+# Environment (all optional): WORKERS (1), API_PROCESSES (uvicorn processes, 2), HOST (127.0.0.1), PORT (8000), DATABASE_URL
 # (SQLite file data/mesocrete.db), REDIS_URL (else 127.0.0.1:6379 if it answers, else a
 # private redis-server on 127.0.0.1:$PRIVATE_REDIS_PORT), NUMBA_CACHE_DIR, NUMBA_NUM_THREADS
 # (default: CPU count / WORKERS), plus every Settings field of backend/core/config.py.
@@ -16,11 +16,13 @@ cd "$(dirname "$0")/.."
 ROOT="$PWD"
 BIN="$ROOT/.venv/bin"
 WORKERS="${WORKERS:-1}"
+API_PROCESSES="${API_PROCESSES:-2}"
 HOST="${HOST:-127.0.0.1}"
 PORT="${PORT:-8000}"
 PRIVATE_REDIS_PORT="${PRIVATE_REDIS_PORT:-6390}"
 
 [[ "$WORKERS" =~ ^[0-9]+$ ]] || { echo "WORKERS must be a number, got '$WORKERS'" >&2; exit 2; }
+[[ "$API_PROCESSES" =~ ^[1-9][0-9]*$ ]] || { echo "API_PROCESSES must be a positive number, got '$API_PROCESSES'" >&2; exit 2; }
 mkdir -p "$ROOT/data"
 export DATABASE_URL="${DATABASE_URL:-sqlite:///$ROOT/data/mesocrete.db}"
 export NUMBA_CACHE_DIR="${NUMBA_CACHE_DIR:-$ROOT/data/numba-cache}"
@@ -85,7 +87,9 @@ for i in $(seq 1 "$WORKERS"); do
   $WORKER_CMD &
   pids+=($!)
 done
-$API_CMD --host "$HOST" --port "$PORT" &
+# Several API processes share the load (the handlers are CPU-bound Python; see
+# docs/BENCHMARKS.md, API latency).
+$API_CMD --host "$HOST" --port "$PORT" --workers "$API_PROCESSES" &
 pids+=($!)
 echo "mesocrete: http://$HOST:$PORT (API /api, docs /docs), $WORKERS worker(s); Ctrl-C stops all"
 

@@ -1,10 +1,16 @@
-"""Typed dependencies: settings, a database session, the RQ queue, the writing client."""
+"""Typed dependencies: settings, a database session, the RQ queue, the writing client.
+
+All are ``async def`` although none awaits: FastAPI runs a plain ``def`` dependency in
+its thread pool, one hop per dependency per request, which dominated the latency of the
+small endpoints under load (bench/bench_api.py). None of them blocks: creating and
+closing a Session only borrows a pooled connection; the queries run in the endpoint.
+"""
 
 from __future__ import annotations
 
 import hashlib
 import hmac
-from collections.abc import Iterator
+from collections.abc import AsyncIterator
 from typing import Annotated
 
 from fastapi import Depends, HTTPException, Request, status
@@ -15,16 +21,16 @@ from sqlalchemy.orm import Session
 from backend.core.config import Settings
 
 
-def get_app_settings(request: Request) -> Settings:
+async def get_app_settings(request: Request) -> Settings:
     return request.app.state.settings
 
 
-def get_db(request: Request) -> Iterator[Session]:
+async def get_db(request: Request) -> AsyncIterator[Session]:
     with request.app.state.sessionmaker() as session:
         yield session
 
 
-def get_queue(request: Request) -> Queue:
+async def get_queue(request: Request) -> Queue:
     return request.app.state.queue
 
 
@@ -35,7 +41,7 @@ QueueDep = Annotated[Queue, Depends(get_queue)]
 _bearer = HTTPBearer(auto_error=False, description="Needed to write when WRITE_TOKENS is set.")
 
 
-def get_write_client(request: Request, settings: SettingsDep,
+async def get_write_client(request: Request, settings: SettingsDep,
                      credentials: Annotated[HTTPAuthorizationCredentials | None,
                                             Depends(_bearer)]) -> str:
     """Who is writing: ``token:<digest>`` when tokens are configured (and required), else
