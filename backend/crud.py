@@ -11,7 +11,7 @@ from datetime import datetime
 from typing import Any
 
 from sqlalchemy import delete, exists, func, select, update
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import Session, joinedload
 
 from backend.cost import CostEstimate
 from backend.models import ACTIVE_STATUSES, Run, RunFrame, RunResult, RunTag, utc_now
@@ -58,7 +58,9 @@ def run_spec(run: Run) -> SpecimenSpec:
 
 
 def get_run(session: Session, *, run_id: str) -> Run | None:
-    return session.get(Run, run_id)
+    """The run with its tags in one query (session.get would add a second for the tags)."""
+    query = select(Run).where(Run.id == run_id).options(joinedload(Run.tags))
+    return session.scalars(query).unique().one_or_none()
 
 
 def find_cached_run(session: Session, *, spec_hash: str, version: str) -> Run | None:

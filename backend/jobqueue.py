@@ -75,19 +75,25 @@ class JobSnapshot:
 
 
 def job_snapshot(queue: Queue, run_id: str) -> JobSnapshot:
-    job = fetch_job(queue, run_id)
-    if job is None:
+    """The job's status, meta and worker in one HMGET of its hash (fields as RQ writes
+    them, Job.to_dict); the whole job is loaded only to read a failure's traceback.
+    Job.fetch on every GET of an active run cost more than the rest of the request."""
+    status, meta, worker_name = queue.connection.hmget(
+        Job.key_for(run_id), ["status", "meta", "worker_name"])
+    if status is None:
         return JobSnapshot(status=None)
+    status = status.decode()
     try:
-        status = job.get_status(refresh=False)
-    except InvalidJobOperation:
-        return JobSnapshot(status=None)
+        meta = JSONSerializer.loads(meta) if meta else {}
+    except ValueError:
+        meta = {}
     error = None
-    if status == JobStatus.FAILED:
-        result = job.latest_result()
+    if status == JobStatus.FAILED.value:
+        job = fetch_job(queue, run_id)
+        result = job.latest_result() if job is not None else None
         error = _last_line(result.exc_string if result else None)
-    return JobSnapshot(status=str(status.value if hasattr(status, "value") else status),
-                       meta=job.meta or {}, worker_name=job.worker_name, error=error)
+    return JobSnapshot(status=status, meta=meta if isinstance(meta, dict) else {},
+                       worker_name=worker_name.decode() if worker_name else None, error=error)
 
 
 #: StartedJobRegistry.cleanup() (which moves jobs of dead workers to the failed registry)

@@ -2,7 +2,7 @@
 # `make run`: apply the archive's migrations, find or start Redis, then serve the API and
 # UI with uvicorn on http://127.0.0.1:8000 and start $WORKERS RQ workers. Ctrl-C stops all.
 #
-# Environment (all optional): WORKERS (1), API_PROCESSES (uvicorn processes, 2), HOST (127.0.0.1), PORT (8000), DATABASE_URL
+# Environment (all optional): WORKERS (1), API_PROCESSES (uvicorn processes, 1; 2 suits a PostgreSQL archive), HOST (127.0.0.1), PORT (8000), DATABASE_URL
 # (SQLite file data/mesocrete.db), REDIS_URL (else 127.0.0.1:6379 if it answers, else a
 # private redis-server on 127.0.0.1:$PRIVATE_REDIS_PORT), NUMBA_CACHE_DIR, NUMBA_NUM_THREADS
 # (default: CPU count / WORKERS), plus every Settings field of backend/core/config.py.
@@ -16,7 +16,7 @@ cd "$(dirname "$0")/.."
 ROOT="$PWD"
 BIN="$ROOT/.venv/bin"
 WORKERS="${WORKERS:-1}"
-API_PROCESSES="${API_PROCESSES:-2}"
+API_PROCESSES="${API_PROCESSES:-1}"
 HOST="${HOST:-127.0.0.1}"
 PORT="${PORT:-8000}"
 PRIVATE_REDIS_PORT="${PRIVATE_REDIS_PORT:-6390}"
@@ -87,8 +87,9 @@ for i in $(seq 1 "$WORKERS"); do
   $WORKER_CMD &
   pids+=($!)
 done
-# Several API processes share the load (the handlers are CPU-bound Python; see
-# docs/BENCHMARKS.md, API latency).
+# The handlers are CPU-bound Python: a second process halves GET latency under load, but on
+# SQLite the processes' writers then wait in SQLite's busy handler (POST p99 1 s instead of
+# 0.3 s at 50 clients; docs/BENCHMARKS.md), so one is the default for the SQLite archive.
 $API_CMD --host "$HOST" --port "$PORT" --workers "$API_PROCESSES" &
 pids+=($!)
 echo "mesocrete: http://$HOST:$PORT (API /api, docs /docs), $WORKERS worker(s); Ctrl-C stops all"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import threading
 from functools import lru_cache
 from pathlib import Path
 
@@ -22,6 +23,34 @@ def _sqlite_pragmas(dbapi_connection, _record) -> None:
     cursor.close()
 
 
+_WRITE_PREFIXES = ("INSERT", "UPDATE", "DELETE", "REPLACE")
+
+
+def _serialize_sqlite_writes(engine: Engine) -> None:
+    """One writer at a time per process, queued on a Python lock.
+
+    SQLite allows one writer; the others get SQLITE_BUSY and sleep in SQLite's busy
+    handler (1, 2, 5, ... 100 ms steps), so under 50 concurrent POSTs a few requests lost
+    every race and waited seconds (bench/bench_api.py: p99 1.9 s, p50 0.09 s). The lock is
+    taken at a connection's first write statement and released at its commit or rollback;
+    writers in other processes still meet SQLite's own locking. The wait is bounded so a
+    mistake (two write transactions in one thread) ends in SQLite's busy error, not a hang.
+    """
+    lock = threading.Lock()
+
+    @event.listens_for(engine, "before_cursor_execute")
+    def _take(connection, _cursor, statement, _parameters, _context, _many) -> None:
+        if not connection.info.get("writing") and statement.lstrip()[:7].upper().startswith(_WRITE_PREFIXES):
+            connection.info["writing"] = lock.acquire(timeout=SQLITE_BUSY_TIMEOUT_MS / 1000)
+
+    def _release(connection) -> None:
+        if connection.info.pop("writing", False):
+            lock.release()
+
+    event.listen(engine, "commit", _release)
+    event.listen(engine, "rollback", _release)
+
+
 def create_archive_engine(database_url: str) -> Engine:
     url = make_url(database_url)
     if url.get_backend_name() == "sqlite":
@@ -31,6 +60,7 @@ def create_archive_engine(database_url: str) -> Engine:
             url, connect_args={"check_same_thread": False, "timeout": SQLITE_BUSY_TIMEOUT_MS / 1000},
             pool_size=20, max_overflow=40)
         event.listen(engine, "connect", _sqlite_pragmas)
+        _serialize_sqlite_writes(engine)
         return engine
     return create_engine(url, pool_pre_ping=True, pool_size=10, max_overflow=40)
 
