@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import threading
+import weakref
 from functools import lru_cache
 from pathlib import Path
 
@@ -24,6 +25,12 @@ def _sqlite_pragmas(dbapi_connection, _record) -> None:
 
 
 _WRITE_PREFIXES = ("INSERT", "UPDATE", "DELETE", "REPLACE")
+_write_locks: "weakref.WeakKeyDictionary[Engine, threading.Lock]" = weakref.WeakKeyDictionary()
+
+
+def sqlite_write_lock(engine: Engine) -> threading.Lock | None:
+    """The in-process writer lock of a SQLite archive engine (None for other databases)."""
+    return _write_locks.get(engine)
 
 
 def _serialize_sqlite_writes(engine: Engine) -> None:
@@ -36,7 +43,7 @@ def _serialize_sqlite_writes(engine: Engine) -> None:
     writers in other processes still meet SQLite's own locking. The wait is bounded so a
     mistake (two write transactions in one thread) ends in SQLite's busy error, not a hang.
     """
-    lock = threading.Lock()
+    lock = _write_locks[engine] = threading.Lock()
 
     @event.listens_for(engine, "before_cursor_execute")
     def _take(connection, _cursor, statement, _parameters, _context, _many) -> None:
