@@ -69,30 +69,49 @@ def stability_rows(quick: bool) -> list[Row]:
 _API_ROW = re.compile(r"^(?P<label>\S.*?)\s{2,}(?P<p50>[\d.]+)\s{2,}(?P<p99>[\d.]+)\s{2,}(?P<target>.*)$")
 
 
+def _api_run(arguments: list[str]) -> tuple[list[dict], str]:
+    run = subprocess.run([sys.executable, "-m", "bench.bench_api", *arguments],
+                         capture_output=True, text=True, timeout=900)
+    if run.returncode != 0:
+        raise RuntimeError(f"bench_api failed: "
+                           f"{(run.stderr or run.stdout).strip().splitlines()[-1:]}")
+    lines = run.stdout.strip().splitlines()
+    header = next(i for i, line in enumerate(lines) if line.startswith("request"))
+    context = next((line for line in lines if line.startswith("mesocrete API benchmark")), "")
+    matches = [_API_ROW.match(line) for line in lines[header + 1:]]
+    return [m.groupdict() for m in matches if m], context.removeprefix("mesocrete API benchmark: ")
+
+
 def api_rows(quick: bool) -> list[Row]:
-    """bench_api prints its own table; its rows are parsed into this one."""
+    """bench_api prints its own table; its rows are parsed into this one. POST and GET
+    with one uvicorn process (make run's default on SQLite) and with two (ratio vs one,
+    same run); the listing rows from the one-process run."""
     try:
         import bench.bench_api  # noqa: F401
     except ImportError as error:
         return [Row("api", "API latencies", None, "ms", None, f"bench_api missing: {error}")]
     arguments = ["--requests", "300", "--archive-runs", "2000"] if quick else []
-    run = subprocess.run([sys.executable, "-m", "bench.bench_api", *arguments],
-                         capture_output=True, text=True, timeout=900)
-    if run.returncode != 0:
-        return [Row("api", "API latencies", None, "ms", None,
-                    f"bench_api failed: {(run.stderr or run.stdout).strip().splitlines()[-1:]}")]
-    lines = run.stdout.strip().splitlines()
-    header = next(i for i, line in enumerate(lines) if line.startswith("request"))
-    context = next((line for line in lines if line.startswith("mesocrete API benchmark")), "")
+    try:
+        one, context = _api_run([*arguments, "--processes", "1"])
+        two, _ = _api_run([*arguments, "--processes", "2"])
+    except RuntimeError as error:
+        return [Row("api", "API latencies", None, "ms", None, str(error))]
     out = []
-    for line in lines[header + 1:]:
-        match = _API_ROW.match(line)
-        if match:
-            out.append(Row("api", match["label"], float(match["p50"]), "ms", None,
-                           f"p50 (list: median); p99 (list: max) {match['p99']} ms; "
-                           f"target {match['target']}"))
+    baseline = {}
+    for processes, rows in ((1, one), (2, two)):
+        for row in rows:
+            is_list = row["label"].startswith("list")
+            if is_list and processes == 2:
+                continue
+            p50 = float(row["p50"])
+            label = row["label"] if is_list else f"{row['label']}, {processes} process(es)"
+            ratio = p50 / baseline[row["label"]] if processes == 2 else None
+            baseline.setdefault(row["label"], p50)
+            out.append(Row("api", label, p50, "ms", ratio,
+                           f"p50 (list: median); p99 (list: max) {row['p99']} ms; "
+                           f"target {row['target']}"))
     if out:
-        out[0].note += f"; {context.removeprefix('mesocrete API benchmark: ')}"
+        out[0].note += f"; {context.replace('1 uvicorn process(es), ', '')}"
     return out
 
 

@@ -201,6 +201,14 @@ def convergence_grid(spec: SpecimenSpec, quick: bool = False) -> ConvergenceGrid
         reference = with_setting(reference, factor, factor_levels(base, factor, quick)[-1])
     points.append(StudyPoint("solver reference", None, None, reference,
                              ("solver reference",)))
+    if not quick:
+        for factor in SOLVER_FACTORS:
+            own = setting(base, factor)
+            if own == setting(reference, factor):
+                continue
+            points.append(StudyPoint(f"reference with {_label(factor, own)}", "relaxed", own,
+                                     with_setting(reference, factor, own),
+                                     ("relaxed reference",)))
     if not any("mesh reference" in p.roles for p in points):
         # the cell size cannot be refined (cell limit): the default is its own reference
         points[0] = StudyPoint("default", None, None, base, ("default", "mesh reference"))

@@ -51,9 +51,22 @@ def test_references_are_the_finest_levels():
     assert setting(mesh.spec, "cell_size") < spec.geometry.cell_size_mm
 
 
+def test_relaxed_references_differ_from_the_reference_in_one_factor():
+    grid = convergence_grid(preset("C3"))
+    reference = grid.solver_reference.spec
+    relaxed = [p for p in grid.points if p.factor == "relaxed"]
+    assert len(relaxed) == len(SOLVER_FACTORS)
+    for point in relaxed:
+        (factor,) = _differences(point.spec, reference)
+        assert setting(point.spec, factor) == setting(grid.base, factor) == point.level
+    assert not any(p.factor == "relaxed" for p in convergence_grid(preset("C3"), quick=True).points)
+
+
 def test_quick_grid_is_smaller():
+    # default + 14 one-factor levels (the mesh reference among them) + the solver
+    # reference + 3 relaxed references: the full study costs about 20 runs of the spec.
     assert len(convergence_grid(preset("C2"), quick=True).points) < \
-        len(convergence_grid(preset("C2")).points) <= 16
+        len(convergence_grid(preset("C2")).points) <= 19
 
 
 def test_increment_keeps_the_ratio_of_the_smallest_increment():
