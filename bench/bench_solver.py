@@ -70,7 +70,10 @@ print(json.dumps(out))
 
 
 def measure(threads: int, sizes, repeats: int) -> dict:
-    environment = {**os.environ, "NUMBA_NUM_THREADS": str(threads)}
+    # MESOCRETE_PARALLEL_MIN_EDGES=0: the given thread count on every mesh (a run itself
+    # uses one thread below solver.PARALLEL_MIN_EDGES edges; the full-run rows show that).
+    environment = {**os.environ, "NUMBA_NUM_THREADS": str(threads),
+                   "MESOCRETE_PARALLEL_MIN_EDGES": "0"}
     output = subprocess.run(
         [sys.executable, "-c", _MEASURE, json.dumps(list(sizes)), str(repeats),
          str(UPDATES_PER_CALL)], env=environment, capture_output=True, text=True, check=True)

@@ -36,6 +36,12 @@ def main(argv: list[str] | None = None) -> None:
     logging.basicConfig(level=args.log_level.upper(),
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
 
+    if not args.simple and "NUMBA_THREADING_LAYER" not in os.environ:
+        # RQ's Worker forks a work-horse per job, and GNU OpenMP (the solver's first
+        # choice, mesocrete/mechanics/__init__.py) is not fork-safe once its threads
+        # run: numba would terminate the forked job. numba is not imported yet here.
+        os.environ["NUMBA_THREADING_LAYER"] = "workqueue"
+
     settings = get_settings()
     redis = connect_redis(settings.redis_url)
     queue = make_queue(redis, settings.queue_name)

@@ -15,10 +15,12 @@ above the stable limit — never returns such a result.
 from __future__ import annotations
 
 import math
+import os
 import time
 from dataclasses import dataclass, field
 from typing import Callable
 
+import numba
 import numpy as np
 
 from ..geometry.mesh import SIDE_LEFT, SIDE_RIGHT, Mesh
@@ -109,11 +111,37 @@ class SolverState:
         }
 
 
+#: Networks with fewer edges than this are solved on one thread (C2–C5 at 2 mm have 1–8
+#: thousand edges, C1 30 thousand): on a small network a second thread gains little when
+#: the other core is free and loses 10× when it is not (mechanics/__init__.py). The
+#: environment variable MESOCRETE_PARALLEL_MIN_EDGES overrides it (0: always parallel).
+PARALLEL_MIN_EDGES = int(os.environ.get("MESOCRETE_PARALLEL_MIN_EDGES", "20000"))
+
+
+def solver_threads(network: Network) -> int:
+    """Threads the relaxation of this network uses (1 below PARALLEL_MIN_EDGES)."""
+    return numba.config.NUMBA_NUM_THREADS if network.n_edges >= PARALLEL_MIN_EDGES else 1
+
+
 def relax(network: Network, state: SolverState, timestep: TimeStep, *, max_steps: int,
           ramp_steps: int = 0, plate_step: float = 0.0, tolerance: float,
           check_every: int, damping: float, skip_balanced: bool = False,
           energy_limit_factor: float = ENERGY_LIMIT_FACTOR) -> tuple[int, int, float]:
     """One call of the relaxation kernel; returns (steps, status, residual ratio)."""
+    threads = numba.get_num_threads()
+    numba.set_num_threads(min(threads, solver_threads(network)))
+    try:
+        return _relax(network, state, timestep, max_steps=max_steps, ramp_steps=ramp_steps,
+                      plate_step=plate_step, tolerance=tolerance, check_every=check_every,
+                      damping=damping, skip_balanced=skip_balanced,
+                      energy_limit_factor=energy_limit_factor)
+    finally:
+        numba.set_num_threads(threads)
+
+
+def _relax(network: Network, state: SolverState, timestep: TimeStep, *, max_steps: int,
+           ramp_steps: int, plate_step: float, tolerance: float, check_every: int,
+           damping: float, skip_balanced: bool, energy_limit_factor: float):
     n = network
     s = state
     return kernels.relax(

@@ -36,8 +36,11 @@ print(json.dumps({"digest": digest.hexdigest(), "threads": numba.get_num_threads
 """
 
 
-def _run_with_threads(spec: SpecimenSpec, threads: int) -> dict:
-    env = {**os.environ, "NUMBA_NUM_THREADS": str(threads)}
+def _run_with_threads(spec: SpecimenSpec, threads: int, parallel_min_edges: int = 0) -> dict:
+    # parallel_min_edges=0: the parallel loops really run on `threads` threads (by default
+    # a network this small is solved on one thread, see solver.PARALLEL_MIN_EDGES).
+    env = {**os.environ, "NUMBA_NUM_THREADS": str(threads),
+           "MESOCRETE_PARALLEL_MIN_EDGES": str(parallel_min_edges)}
     out = subprocess.run([sys.executable, "-c", _DIGEST_SCRIPT, spec.model_dump_json()],
                          env=env, capture_output=True, text=True, timeout=600, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -48,9 +51,10 @@ def test_results_are_bitwise_identical_on_one_and_two_threads():
     spec = small_spec(aggregates=True, loading={"deliver": "peak", "n_frames": 4},
                       plates={"restraint": "friction"})
     one, two = _run_with_threads(spec, 1), _run_with_threads(spec, 2)
+    by_size = _run_with_threads(spec, 2, parallel_min_edges=10**9)   # the one-thread path
     assert (one["threads"], two["threads"]) == (1, 2)
     assert one["peak"] > 0
-    assert one["digest"] == two["digest"]
+    assert one["digest"] == two["digest"] == by_size["digest"]
 
 
 def test_macroscopic_elastic_constants_of_a_mortar_lattice():
