@@ -111,9 +111,10 @@ class SolverState:
         }
 
 
-#: Networks with fewer edges than this are solved on one thread (C2–C5 at 2 mm have 1–8
-#: thousand edges, C1 30 thousand): on a small network a second thread gains little when
-#: the other core is free and loses 10× when it is not (mechanics/__init__.py). The
+#: Networks with fewer edges than this (about 6 700 cells) are solved on one thread; the
+#: paper's specimens at 2 mm have 0.9 (C3) to 15 (C1) thousand edges. A second thread
+#: gains 1.3–2× when the other core is free and loses up to 10× when another process
+#: holds it (OpenMP spins at its barriers; mechanics/__init__.py). The
 #: environment variable MESOCRETE_PARALLEL_MIN_EDGES overrides it (0: always parallel).
 PARALLEL_MIN_EDGES = int(os.environ.get("MESOCRETE_PARALLEL_MIN_EDGES", "20000"))
 
