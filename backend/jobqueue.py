@@ -7,7 +7,6 @@ The web process never imports the solver: jobs are enqueued as the string
 from __future__ import annotations
 
 import logging
-import math
 import time
 from dataclasses import dataclass, field
 from datetime import timedelta
@@ -103,9 +102,10 @@ REGISTRY_CLEANUP_INTERVAL_S = 5.0
 _last_cleanup: dict[str, float] = {}
 
 
-def cleanup_started_registry(queue: Queue, *, force: bool = False) -> None:
+def cleanup_started_registry(queue: Queue) -> None:
     now = time.monotonic()
-    if not force and now - _last_cleanup.get(queue.name, -math.inf) < REGISTRY_CLEANUP_INTERVAL_S:
+    last = _last_cleanup.get(queue.name)
+    if last is not None and now - last < REGISTRY_CLEANUP_INTERVAL_S:
         return
     _last_cleanup[queue.name] = now
     StartedJobRegistry(queue.name, connection=queue.connection,

@@ -96,8 +96,8 @@ def api_rows(quick: bool) -> list[Row]:
         two, _ = _api_run([*arguments, "--processes", "2"])
     except RuntimeError as error:
         return [Row("api", "API latencies", None, "ms", None, str(error))]
+    baseline = {row["label"]: float(row["p50"]) for row in one}
     out = []
-    baseline = {}
     for processes, rows in ((1, one), (2, two)):
         for row in rows:
             is_list = row["label"].startswith("list")
@@ -105,9 +105,8 @@ def api_rows(quick: bool) -> list[Row]:
                 continue
             p50 = float(row["p50"])
             label = row["label"] if is_list else f"{row['label']}, {processes} process(es)"
-            ratio = p50 / baseline[row["label"]] if processes == 2 else None
-            baseline.setdefault(row["label"], p50)
-            out.append(Row("api", label, p50, "ms", ratio,
+            out.append(Row("api", label, p50, "ms",
+                           p50 / baseline[row["label"]] if processes == 2 else None,
                            f"p50 (list: median); p99 (list: max) {row['p99']} ms; "
                            f"target {row['target']}"))
     if out:

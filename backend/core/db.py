@@ -47,7 +47,8 @@ def _serialize_sqlite_writes(engine: Engine) -> None:
 
     @event.listens_for(engine, "before_cursor_execute")
     def _take(connection, _cursor, statement, _parameters, _context, _many) -> None:
-        if not connection.info.get("writing") and statement.lstrip()[:7].upper().startswith(_WRITE_PREFIXES):
+        writes = statement.lstrip()[:7].upper().startswith(_WRITE_PREFIXES)
+        if writes and not connection.info.get("writing"):
             connection.info["writing"] = lock.acquire(timeout=SQLITE_BUSY_TIMEOUT_MS / 1000)
 
     def _release(connection) -> None:

@@ -119,9 +119,9 @@ class SolverState:
 PARALLEL_MIN_EDGES = int(os.environ.get("MESOCRETE_PARALLEL_MIN_EDGES", "20000"))
 
 
-def solver_threads(network: Network) -> int:
+def solver_threads(network: Network, available: int) -> int:
     """Threads the relaxation of this network uses (1 below PARALLEL_MIN_EDGES)."""
-    return numba.config.NUMBA_NUM_THREADS if network.n_edges >= PARALLEL_MIN_EDGES else 1
+    return available if network.n_edges >= PARALLEL_MIN_EDGES else 1
 
 
 def relax(network: Network, state: SolverState, timestep: TimeStep, *, max_steps: int,
@@ -129,32 +129,23 @@ def relax(network: Network, state: SolverState, timestep: TimeStep, *, max_steps
           check_every: int, damping: float, skip_balanced: bool = False,
           energy_limit_factor: float = ENERGY_LIMIT_FACTOR) -> tuple[int, int, float]:
     """One call of the relaxation kernel; returns (steps, status, residual ratio)."""
-    threads = numba.get_num_threads()
-    numba.set_num_threads(min(threads, solver_threads(network)))
-    try:
-        return _relax(network, state, timestep, max_steps=max_steps, ramp_steps=ramp_steps,
-                      plate_step=plate_step, tolerance=tolerance, check_every=check_every,
-                      damping=damping, skip_balanced=skip_balanced,
-                      energy_limit_factor=energy_limit_factor)
-    finally:
-        numba.set_num_threads(threads)
-
-
-def _relax(network: Network, state: SolverState, timestep: TimeStep, *, max_steps: int,
-           ramp_steps: int, plate_step: float, tolerance: float, check_every: int,
-           damping: float, skip_balanced: bool, energy_limit_factor: float):
     n = network
     s = state
-    return kernels.relax(
-        max_steps, ramp_steps, plate_step, n.top_plate, tolerance, check_every,
-        energy_limit_factor,
-        n.body_a, n.body_b, n.lever_a, n.lever_b, n.normal, n.kn, n.ks, n.law,
-        n.tensile_force, n.yield_deformation, n.cohesion, n.tan_friction, n.tan_residual,
-        n.crack_width_max, n.slip_max, n.body_edge_offsets, n.body_edge_index, n.body_edge_is_b,
-        n.free, timestep.mass, n.lever, damping, timestep.dt, skip_balanced,
-        s.displacement, s.velocity, s.body_force, s.opening, s.plastic_n, s.plastic_s,
-        s.failed, s.force_n, s.force_s, s.delta_n, s.delta_s, s.edge_force, s.spring_work,
-        s.residual_sq, s.damping_work, s.kinetic, s.external_work, s.active)
+    threads = numba.get_num_threads()
+    numba.set_num_threads(solver_threads(network, threads))
+    try:
+        return kernels.relax(
+            max_steps, ramp_steps, plate_step, n.top_plate, tolerance, check_every,
+            energy_limit_factor,
+            n.body_a, n.body_b, n.lever_a, n.lever_b, n.normal, n.kn, n.ks, n.law,
+            n.tensile_force, n.yield_deformation, n.cohesion, n.tan_friction, n.tan_residual,
+            n.crack_width_max, n.slip_max, n.body_edge_offsets, n.body_edge_index, n.body_edge_is_b,
+            n.free, timestep.mass, n.lever, damping, timestep.dt, skip_balanced,
+            s.displacement, s.velocity, s.body_force, s.opening, s.plastic_n, s.plastic_s,
+            s.failed, s.force_n, s.force_s, s.delta_n, s.delta_s, s.edge_force, s.spring_work,
+            s.residual_sq, s.damping_work, s.kinetic, s.external_work, s.active)
+    finally:
+        numba.set_num_threads(threads)
 
 
 def check_status(status: int, steps: int, timestep: TimeStep) -> None:

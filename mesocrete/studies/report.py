@@ -30,6 +30,9 @@ FACTOR_NAMES = {"": "default / reference", "cell_size": "cell size",
                 "strain_increment": "load increment", "tolerance": "relaxation tolerance",
                 "time_step_safety": "time-step safety", "verification": "combined (verification)",
                 "relaxed": "reference, one factor relaxed"}
+FACTOR_COLORS = {"": "#111111", "cell_size": "#1f77b4", "strain_increment": "#ff7f0e",
+                 "tolerance": "#2ca02c", "time_step_safety": "#9467bd",
+                 "verification": "#d62728", "relaxed": "#8c564b"}
 QUESTION_TITLES = {"modulus": "modulus: initial-modulus error vs time to the modulus",
                    "peak": "peak: strength error vs time to the peak",
                    "full": "full: curve L2 error vs time of the full run"}
@@ -179,9 +182,7 @@ def figure(result: StudyResult):
     symbols = {"": "star", "cell_size": "square", "strain_increment": "circle",
                "tolerance": "diamond", "time_step_safety": "triangle-up",
                "verification": "x", "relaxed": "star-open"}
-    colors = {"": "#111111", "cell_size": "#1f77b4", "strain_increment": "#ff7f0e",
-              "tolerance": "#2ca02c", "time_step_safety": "#9467bd", "verification": "#d62728",
-              "relaxed": "#8c564b"}
+    colors = FACTOR_COLORS
     rows = [r for r in result.rows if r["status"] == "ok"]
     for column, question in enumerate(metrics.QUESTIONS, start=1):
         time_key = f"time_{question}_s"
@@ -267,9 +268,7 @@ def markdown(result: StudyResult) -> str:
 def svg_figure(result: StudyResult, width: int = 1200, height: int = 400) -> str:
     """The figure of `figure` as a dependency-free SVG (for docs: plotly's static export
     needs kaleido, which is not installed). Log-log panels, Pareto front, target line."""
-    colors = {"": "#111111", "cell_size": "#1f77b4", "strain_increment": "#ff7f0e",
-              "tolerance": "#2ca02c", "time_step_safety": "#9467bd", "verification": "#d62728",
-              "relaxed": "#8c564b"}
+    colors = FACTOR_COLORS
     rows = [r for r in result.rows if r["status"] == "ok"]
     panel_w, top, bottom, left = width / 3, 40, 60, 60
     plot_w, plot_h = panel_w - left - 20, height - top - bottom
