@@ -33,22 +33,38 @@ def preset_of(spec: SpecimenSpec) -> str | None:
     return None
 
 
-def create_run(session: Session, *, run_id: str, spec: SpecimenSpec, version: str,
-               name: str | None, tags: Iterable[str], client: str | None,
-               cost: CostEstimate) -> Run:
+@dataclass(frozen=True)
+class QueuedRun:
+    """What enqueueing a new run needs to know of it."""
+
+    id: str
+    job_timeout_s: int
+    estimated_cells: int
+
+
+def create_run(session: Session, *, run_id: str, spec: SpecimenSpec, spec_canonical: str,
+               spec_hash: str, version: str, name: str | None, tags: Iterable[str],
+               client: str | None, cost: CostEstimate) -> QueuedRun:
+    """Archive a new queued run (committed). `spec_canonical` and `spec_hash` are the
+    spec's (SpecimenSpec.canonical_json / spec_hash), computed once by the caller.
+
+    Plain INSERTs rather than session.add(): the ORM's unit of work was a quarter of a
+    POST's cost (bench/bench_api.py), and nothing else in the session needs the object."""
     now = utc_now()
-    run = Run(
+    row = dict(
         id=run_id, name=name if name is not None else spec.name, preset=preset_of(spec),
-        spec_canonical=spec.canonical_json(), spec_label=spec.name, spec_hash=spec.spec_hash(),
+        spec_canonical=spec_canonical, spec_label=spec.name, spec_hash=spec_hash,
         seed=spec.geometry.seed, version=version, status="queued",
-        status_history=[_history_entry("queued", now)], progress=None, summary=None,
-        error=None, client=client, estimated_cells=cost.cells,
-        estimated_seconds=cost.seconds, job_timeout_s=cost.timeout_s, created_at=now,
-        updated_at=now)
-    run.tags = [RunTag(tag=t) for t in sorted(set(tags))]
-    session.add(run)
+        status_history=[_history_entry("queued", now)], client=client,
+        estimated_cells=cost.cells, estimated_seconds=cost.seconds,
+        job_timeout_s=cost.timeout_s, created_at=now, updated_at=now)
+    connection = session.connection()
+    connection.execute(Run.__table__.insert(), row)
+    tag_rows = [dict(run_id=run_id, tag=t) for t in sorted(set(tags))]
+    if tag_rows:
+        connection.execute(RunTag.__table__.insert(), tag_rows)
     session.commit()
-    return run
+    return QueuedRun(id=run_id, job_timeout_s=cost.timeout_s, estimated_cells=cost.cells)
 
 
 def run_spec(run: Run) -> SpecimenSpec:
@@ -63,11 +79,19 @@ def get_run(session: Session, *, run_id: str) -> Run | None:
     return session.scalars(query).unique().one_or_none()
 
 
-def find_cached_run(session: Session, *, spec_hash: str, version: str) -> Run | None:
-    query = (select(Run).where(Run.spec_hash == spec_hash, Run.version == version,
-                               Run.status == "finished")
+@dataclass(frozen=True)
+class CachedRun:
+    id: str
+    summary: dict[str, Any] | None
+
+
+def find_cached_run(session: Session, *, spec_hash: str, version: str) -> CachedRun | None:
+    """The newest finished run of this spec hash and solver version."""
+    query = (select(Run.id, Run.summary).where(Run.spec_hash == spec_hash, Run.version == version,
+                                               Run.status == "finished")
              .order_by(Run.finished_at.desc()).limit(1))
-    return session.scalars(query).first()
+    row = session.connection().execute(query).first()
+    return CachedRun(id=row.id, summary=row.summary) if row is not None else None
 
 
 def count_active_runs(session: Session, *, client: str) -> int:
@@ -154,7 +178,7 @@ def update_progress(session: Session, *, run_id: str, progress: dict[str, Any]) 
     now = utc_now()
     result = session.execute(
         update(Run).where(Run.id == run_id, Run.status == "running")
-        .values(progress={**progress, "updated_at": now.isoformat()}, heartbeat_at=now,
+        .values(progress={"updated_at": now.isoformat(), **progress}, heartbeat_at=now,
                 updated_at=now)
         .execution_options(synchronize_session=False))
     session.commit()

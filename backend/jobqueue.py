@@ -13,6 +13,7 @@ from datetime import timedelta
 from typing import Any
 
 from redis import Redis
+from redis.asyncio import Redis as AsyncRedis
 from redis.exceptions import RedisError
 from rq import Queue, Worker
 from rq.command import send_stop_job_command
@@ -32,21 +33,32 @@ JOB_FUNCTION = "worker.jobs.run_simulation"
 FAILURE_CALLBACK = "worker.jobs.on_job_failure"
 
 
+_REDIS_OPTIONS = dict(socket_connect_timeout=2, socket_timeout=10, health_check_interval=30)
+
+
 def connect_redis(redis_url: str) -> Redis:
-    return Redis.from_url(redis_url, socket_connect_timeout=2, socket_timeout=10,
-                          health_check_interval=30)
+    return Redis.from_url(redis_url, **_REDIS_OPTIONS)
+
+
+def connect_async_redis(redis_url: str) -> AsyncRedis:
+    """The event loop's client (the API's hot reads); RQ itself needs the blocking one."""
+    return AsyncRedis.from_url(redis_url, **_REDIS_OPTIONS)
 
 
 def make_queue(redis: Redis, name: str) -> Queue:
     return Queue(name, connection=redis, serializer=JSONSerializer)
 
 
-def enqueue_run(queue: Queue, *, run: Run, settings: Settings) -> Job:
-    return queue.enqueue(
-        JOB_FUNCTION, run.id, job_id=run.id, job_timeout=run.job_timeout_s,
-        result_ttl=settings.result_ttl_s, failure_ttl=settings.failure_ttl_s,
-        description=f"simulate run {run.id} ({run.estimated_cells} cells)",
-        on_failure=Callback(FAILURE_CALLBACK))
+def enqueue_run(queue: Queue, *, run: crud.QueuedRun, settings: Settings) -> Job:
+    # One pipeline (one round trip) for everything RQ writes, instead of RQ's own two.
+    with queue.connection.pipeline() as pipe:
+        job = queue.enqueue(
+            JOB_FUNCTION, run.id, job_id=run.id, job_timeout=run.job_timeout_s,
+            result_ttl=settings.result_ttl_s, failure_ttl=settings.failure_ttl_s,
+            description=f"simulate run {run.id} ({run.estimated_cells} cells)",
+            on_failure=Callback(FAILURE_CALLBACK), pipeline=pipe)
+        pipe.execute()
+    return job
 
 
 def fetch_job(queue: Queue, run_id: str) -> Job | None:
@@ -73,26 +85,37 @@ class JobSnapshot:
     error: str | None = None
 
 
-def job_snapshot(queue: Queue, run_id: str) -> JobSnapshot:
-    """The job's status, meta and worker in one HMGET of its hash (fields as RQ writes
-    them, Job.to_dict); the whole job is loaded only to read a failure's traceback.
-    Job.fetch on every GET of an active run cost more than the rest of the request."""
-    status, meta, worker_name = queue.connection.hmget(
-        Job.key_for(run_id), ["status", "meta", "worker_name"])
+#: The fields of a job's hash that a snapshot reads (as RQ writes them, Job.to_dict).
+SNAPSHOT_FIELDS = ("status", "meta", "worker_name")
+
+
+def snapshot_from_fields(values: list[bytes | None]) -> JobSnapshot:
+    """A JobSnapshot from the SNAPSHOT_FIELDS of a job's hash (error not read yet)."""
+    status, meta, worker_name = values
     if status is None:
         return JobSnapshot(status=None)
-    status = status.decode()
     try:
         meta = JSONSerializer.loads(meta) if meta else {}
     except ValueError:
         meta = {}
-    error = None
-    if status == JobStatus.FAILED.value:
-        job = fetch_job(queue, run_id)
-        result = job.latest_result() if job is not None else None
-        error = _last_line(result.exc_string if result else None)
-    return JobSnapshot(status=status, meta=meta if isinstance(meta, dict) else {},
-                       worker_name=worker_name.decode() if worker_name else None, error=error)
+    return JobSnapshot(status=status.decode(), meta=meta if isinstance(meta, dict) else {},
+                       worker_name=worker_name.decode() if worker_name else None)
+
+
+def failure_message(queue: Queue, run_id: str) -> str | None:
+    """The last line of a failed job's traceback (the whole job is loaded for it)."""
+    job = fetch_job(queue, run_id)
+    result = job.latest_result() if job is not None else None
+    return _last_line(result.exc_string if result else None)
+
+
+def job_snapshot(queue: Queue, run_id: str) -> JobSnapshot:
+    """The job's status, meta and worker in one HMGET of its hash, and a failure's message.
+    Job.fetch on every GET of an active run cost more than the rest of the request."""
+    snapshot = snapshot_from_fields(queue.connection.hmget(Job.key_for(run_id), SNAPSHOT_FIELDS))
+    if snapshot.status == JobStatus.FAILED.value:
+        snapshot.error = failure_message(queue, run_id)
+    return snapshot
 
 
 #: StartedJobRegistry.cleanup() (which moves jobs of dead workers to the failed registry)
@@ -102,17 +125,21 @@ REGISTRY_CLEANUP_INTERVAL_S = 5.0
 _last_cleanup: dict[str, float] = {}
 
 
-def cleanup_started_registry(queue: Queue) -> None:
-    now = time.monotonic()
+def registry_cleanup_due(queue: Queue) -> bool:
     last = _last_cleanup.get(queue.name)
-    if last is not None and now - last < REGISTRY_CLEANUP_INTERVAL_S:
+    return last is None or time.monotonic() - last >= REGISTRY_CLEANUP_INTERVAL_S
+
+
+def cleanup_started_registry(queue: Queue) -> None:
+    if not registry_cleanup_due(queue):
         return
-    _last_cleanup[queue.name] = now
+    _last_cleanup[queue.name] = time.monotonic()
     StartedJobRegistry(queue.name, connection=queue.connection,
                        serializer=JSONSerializer).cleanup()
 
 
-def reconcile(session: Session, *, run: Run, queue: Queue, settings: Settings) -> dict[str, Any] | None:
+def reconcile(session: Session, *, run: Run, queue: Queue, settings: Settings,
+              snapshot: JobSnapshot | None = None) -> dict[str, Any] | None:
     """Bring an active run's row in line with its RQ job and return live progress.
 
     - the job failed although the run row says queued/running (work-horse killed, job
@@ -121,12 +148,18 @@ def reconcile(session: Session, *, run: Run, queue: Queue, settings: Settings) -
     - the job is gone from Redis (flushed, expired) for longer than the grace period:
       failed with a message saying so.
     Returns the job's progress from ``job.meta`` (fresher than the row) if running.
+    `snapshot`: the job as the caller just read it (else it is read here).
     """
     if run.status not in ("queued", "running"):
         return None
     try:
-        cleanup_started_registry(queue)
-        snapshot = job_snapshot(queue, run.id)
+        if registry_cleanup_due(queue):
+            cleanup_started_registry(queue)
+            snapshot = None                     # the cleanup may have failed the job
+        if snapshot is None:
+            snapshot = job_snapshot(queue, run.id)
+        elif snapshot.status == JobStatus.FAILED.value and snapshot.error is None:
+            snapshot.error = failure_message(queue, run.id)
     except RedisError as exc:
         log.warning("reconcile %s: Redis unreachable (%s)", run.id, exc)
         return None

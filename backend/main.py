@@ -16,9 +16,10 @@ from sqlalchemy.orm import sessionmaker
 
 import mesocrete
 from backend.api.main import api_router
+from backend.api.runviews import RunViews
 from backend.core.config import Settings, get_settings
 from backend.core.db import create_archive_engine
-from backend.jobqueue import connect_redis, make_queue
+from backend.jobqueue import connect_async_redis, connect_redis, make_queue
 
 PLOTLY_JS = Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
 
@@ -27,12 +28,14 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or get_settings()
     engine = create_archive_engine(settings.database_url)
     redis = connect_redis(settings.redis_url)
+    async_redis = connect_async_redis(settings.redis_url)
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
         yield
         engine.dispose()
         redis.close()
+        await async_redis.aclose()
 
     app = FastAPI(
         title="mesocrete",
@@ -47,6 +50,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.sessionmaker = sessionmaker(engine, expire_on_commit=False)
     app.state.redis = redis
     app.state.queue = make_queue(redis, settings.queue_name)
+    app.state.run_views = RunViews(sessions=app.state.sessionmaker, queue=app.state.queue,
+                                   settings=settings, redis=async_redis)
 
     @app.exception_handler(OperationalError)
     async def _database_unavailable(_request: Request, exc: OperationalError) -> JSONResponse:

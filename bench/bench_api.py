@@ -2,7 +2,9 @@
 
 - p50 / p99 latency of POST /api/simulations (new specs: validate, hash, archive, enqueue)
   and GET /api/simulations/{id} (row + live job state from Redis), 50 concurrent clients
-  (raw keep-alive HTTP/1.1 connections, see _Connection). Targets: POST p99 < 100 ms, GET p99 < 50 ms.
+  (raw keep-alive HTTP/1.1 connections, see _Connection). GET twice: polling runs asked
+  for before (the row kept by the API process, backend/api/runviews.py) and first reads
+  of archived runs (the row read from the database). Targets: POST p99 < 100 ms, GET p99 < 50 ms.
 - Listing 10 000 archived runs (seeded directly into the database) with filters, one page
   of 50 with the total count. Target: < 200 ms.
 
@@ -201,12 +203,25 @@ def main(argv: list[str] | None = None) -> None:
         post = asyncio.run(_concurrent(base, args.clients, [post_request(s) for s in seeds[50:]]))
         ids = [r["id"] for r in httpx.get(f"{base}/api/simulations",
                                           params={"tag": "bench", "limit": 200}).json()["data"]]
-        get = asyncio.run(_concurrent(
-            base, args.clients,
-            [("GET", f"/api/simulations/{ids[k % len(ids)]}", None)
-             for k in range(args.requests)]))
-        for label, values, target in (("POST /api/simulations", post, "p99 < 100 ms"),
-                                      ("GET /api/simulations/{id}", get, "p99 < 50 ms")):
+        # Polling: every run was asked for before (three passes, so each API process has
+        # most likely read each row once), as when clients follow their runs' progress.
+        def gets(run_ids: list[str], n: int) -> list:
+            return [("GET", f"/api/simulations/{run_ids[k % len(run_ids)]}", None)
+                    for k in range(n)]
+
+        asyncio.run(_concurrent(base, args.clients, gets(ids, 3 * len(ids))))
+        get = asyncio.run(_concurrent(base, args.clients, gets(ids, args.requests)))
+        # First reads: archived runs no request has touched (the archive row is read).
+        archived = [r["id"] for offset in range(0, args.requests, 200)
+                    for r in httpx.get(f"{base}/api/simulations",
+                                       params={"tag": "study-3", "limit": 200,
+                                               "offset": offset}).json()["data"]]
+        get_first = asyncio.run(_concurrent(base, args.clients,
+                                            gets(archived, min(len(archived), args.requests))))
+        for label, values, target in (
+                ("POST /api/simulations", post, "p99 < 100 ms"),
+                ("GET /api/simulations/{id} (polling)", get, "p99 < 50 ms"),
+                ("GET /api/simulations/{id} (first read)", get_first, "p99 < 50 ms")):
             rows.append((label, f"{1000 * _percentile(values, 0.5):.1f}",
                          f"{1000 * _percentile(values, 0.99):.1f}", target))
 
@@ -243,7 +258,7 @@ def main(argv: list[str] | None = None) -> None:
     archive = "SQLite" if database_url.startswith("sqlite") else database_url.split("://")[0]
     print(f"\nmesocrete API benchmark: {archive} archive of {args.archive_runs} seeded runs "
           f"(seeded in {seed_s:.1f} s), {args.clients} concurrent clients, "
-          f"{len(post)} POST / {len(get)} GET requests, {args.processes} uvicorn process(es), "
+          f"{len(post)} POST / {len(get)} + {len(get_first)} GET requests, {args.processes} uvicorn process(es), "
           f"{os.cpu_count()} CPUs shared with the load generator")
     width = max(len(r[0]) for r in rows)
     print(f"{'request':<{width}}  {'p50/median ms':>13}  {'p99/max ms':>10}  target")

@@ -249,6 +249,11 @@ class Solver(_Model):
                     "strength within 0.4 %; hence off by default.")
 
 
+def hash_canonical(canonical_json: str) -> str:
+    """The spec hash of a spec's canonical JSON (SpecimenSpec.spec_hash)."""
+    return hashlib.sha256(canonical_json.encode()).hexdigest()
+
+
 class SpecimenSpec(_Model):
     """A concrete specimen in uniaxial compression: geometry, aggregates, materials,
     plates, loading and solver settings. Canonical JSON + SHA-256 identify it."""
@@ -279,7 +284,7 @@ class SpecimenSpec(_Model):
         return json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
 
     def spec_hash(self) -> str:
-        return hashlib.sha256(self.canonical_json().encode()).hexdigest()
+        return hash_canonical(self.canonical_json())
 
     def with_seed(self, seed: int) -> "SpecimenSpec":
         return self.model_copy(update={"geometry": self.geometry.model_copy(update={"seed": seed})})

@@ -28,7 +28,7 @@ from sqlalchemy.exc import IntegrityError, SQLAlchemyError
 from backend import crud
 from backend.core.config import get_settings
 from backend.core.db import session_factory
-from backend.models import Run
+from backend.models import Run, utc_now
 
 log = logging.getLogger(__name__)
 
@@ -83,6 +83,9 @@ class ProgressReporter:
 
     def write(self, progress: dict[str, Any]) -> None:
         self.writes += 1
+        # Stamped here so the job's copy carries it too: the API answers a polled run's
+        # updated_at from the job (backend/api/runviews.py).
+        progress = {**progress, "updated_at": utc_now().isoformat()}
         if self.job is not None:
             try:
                 self.job.meta["progress"] = progress

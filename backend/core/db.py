@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import fcntl
 import os
 import threading
 import weakref
@@ -25,31 +26,74 @@ def _sqlite_pragmas(dbapi_connection, _record) -> None:
 
 
 _WRITE_PREFIXES = ("INSERT", "UPDATE", "DELETE", "REPLACE")
-_write_locks: "weakref.WeakKeyDictionary[Engine, threading.Lock]" = weakref.WeakKeyDictionary()
 
 
-def sqlite_write_lock(engine: Engine) -> threading.Lock | None:
-    """The in-process writer lock of a SQLite archive engine (None for other databases)."""
+class SqliteWriterLock:
+    """One writer at a time on a SQLite archive, queued on locks instead of SQLite's
+    sleeping busy handler.
+
+    SQLite allows one writer; the others get SQLITE_BUSY and sleep in its busy handler
+    (1, 2, 5, ... 100 ms steps), so under 50 concurrent POSTs a few requests lost every
+    race and waited seconds (bench/bench_api.py: p99 1.9 s, p50 0.09 s). A writer here
+    first takes a thread lock (the threads of this process), then an exclusive flock on
+    ``<database>.writers`` (the other processes on this machine: API processes, workers),
+    and releases both at commit or rollback; a waiter wakes the moment the lock is free.
+    The kernel drops a dead process's flock. A process that forks (RQ's work-horses)
+    reopens the file, since a shared open file description would share the flock too.
+    The thread-lock wait is bounded, so a mistake (two write transactions in one thread)
+    ends in SQLite's own busy error rather than a hang.
+    """
+
+    def __init__(self, lock_path: str | None):
+        self.thread_lock = threading.Lock()
+        self._path = lock_path
+        self._fd: int | None = None
+        self._fd_pid = 0
+
+    def acquire(self) -> bool:
+        if not self.thread_lock.acquire(timeout=SQLITE_BUSY_TIMEOUT_MS / 1000):
+            return False
+        if self._path is not None:
+            try:
+                fcntl.flock(self._file(), fcntl.LOCK_EX)
+            except BaseException:
+                self.thread_lock.release()
+                raise
+        return True
+
+    def release(self) -> None:
+        if self._path is not None and self._fd is not None and self._fd_pid == os.getpid():
+            fcntl.flock(self._fd, fcntl.LOCK_UN)
+        self.thread_lock.release()
+
+    def locked(self) -> bool:
+        return self.thread_lock.locked()
+
+    def _file(self) -> int:
+        if self._fd is None or self._fd_pid != os.getpid():
+            self._fd = os.open(self._path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
+            self._fd_pid = os.getpid()
+        return self._fd
+
+
+_write_locks: "weakref.WeakKeyDictionary[Engine, SqliteWriterLock]" = weakref.WeakKeyDictionary()
+
+
+def sqlite_write_lock(engine: Engine) -> SqliteWriterLock | None:
+    """The writer lock of a SQLite archive engine (None for other databases)."""
     return _write_locks.get(engine)
 
 
-def _serialize_sqlite_writes(engine: Engine) -> None:
-    """One writer at a time per process, queued on a Python lock.
-
-    SQLite allows one writer; the others get SQLITE_BUSY and sleep in SQLite's busy
-    handler (1, 2, 5, ... 100 ms steps), so under 50 concurrent POSTs a few requests lost
-    every race and waited seconds (bench/bench_api.py: p99 1.9 s, p50 0.09 s). The lock is
-    taken at a connection's first write statement and released at its commit or rollback;
-    writers in other processes still meet SQLite's own locking. The wait is bounded so a
-    mistake (two write transactions in one thread) ends in SQLite's busy error, not a hang.
-    """
-    lock = _write_locks[engine] = threading.Lock()
+def _serialize_sqlite_writes(engine: Engine, lock_path: str | None) -> None:
+    """Take the SqliteWriterLock at a connection's first write statement, release it at
+    its commit or rollback."""
+    lock = _write_locks[engine] = SqliteWriterLock(lock_path)
 
     @event.listens_for(engine, "before_cursor_execute")
     def _take(connection, _cursor, statement, _parameters, _context, _many) -> None:
         writes = statement.lstrip()[:7].upper().startswith(_WRITE_PREFIXES)
         if writes and not connection.info.get("writing"):
-            connection.info["writing"] = lock.acquire(timeout=SQLITE_BUSY_TIMEOUT_MS / 1000)
+            connection.info["writing"] = lock.acquire()
 
     def _release(connection) -> None:
         if connection.info.pop("writing", False):
@@ -68,7 +112,8 @@ def create_archive_engine(database_url: str) -> Engine:
             url, connect_args={"check_same_thread": False, "timeout": SQLITE_BUSY_TIMEOUT_MS / 1000},
             pool_size=20, max_overflow=40)
         event.listen(engine, "connect", _sqlite_pragmas)
-        _serialize_sqlite_writes(engine)
+        on_disk = url.database and url.database != ":memory:"
+        _serialize_sqlite_writes(engine, f"{url.database}.writers" if on_disk else None)
         return engine
     return create_engine(url, pool_pre_ping=True, pool_size=10, max_overflow=40)
 

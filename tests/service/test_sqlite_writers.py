@@ -71,3 +71,42 @@ def test_postgresql_engines_have_no_process_lock():
     engine = create_archive_engine("postgresql+psycopg://postgres@127.0.0.1:5432/test")
     assert sqlite_write_lock(engine) is None
     engine.dispose()
+
+
+def _try_flock(path: str) -> bool:
+    """In a fresh process: can the writers' file be locked right now?"""
+    import subprocess
+    import sys
+
+    code = ("import fcntl, sys\nf = open(sys.argv[1], 'a')\n"
+            "try:\n    fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)\nexcept BlockingIOError:\n"
+            "    sys.exit(1)\n")
+    return subprocess.run([sys.executable, "-c", code, path]).returncode == 0
+
+
+def test_writers_in_other_processes_wait_for_the_lock(engine, tmp_path):
+    path = f"{tmp_path}/archive.db.writers"
+    with engine.connect() as connection:
+        connection.execute(insert(rows).values(id=1, who="a"))
+        assert not _try_flock(path)                   # held across processes while writing
+        connection.commit()
+    assert _try_flock(path)                           # and released at commit
+
+
+def test_a_forked_child_does_not_share_its_parents_lock(engine, tmp_path):
+    import os
+
+    lock = sqlite_write_lock(engine)
+    assert lock.acquire()
+    pid = os.fork()
+    if pid == 0:                                      # child: the parent holds the lock
+        import fcntl
+
+        try:
+            fcntl.flock(lock._file(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            os._exit(0)                               # wrongly got it
+        except BlockingIOError:
+            os._exit(3)
+    _, status = os.waitpid(pid, 0)
+    lock.release()
+    assert os.waitstatus_to_exitcode(status) == 3

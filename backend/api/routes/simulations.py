@@ -12,20 +12,22 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from fastapi import APIRouter, HTTPException, Path, Query, Request, Response
 from redis.exceptions import RedisError
+from starlette.concurrency import run_in_threadpool
 
 import mesocrete
 from backend import crud
 from backend.api.deps import QueueDep, SessionDep, SettingsDep, WriteClientDep
+from backend.api.presenters import brief_fields, run_public, run_url
 from backend.core.config import get_settings
 from backend.cost import estimate_cost
 from backend.jobqueue import cancel as cancel_job
 from backend.jobqueue import enqueue_run, reconcile
 from backend.models import Run, RunResult
-from backend.schemas import (Curve, FrameBrief, FramePublic, FramesPublic, Message, Progress,
-                             RunBrief, RunCreate, RunLinks, RunPublic, RunsPublic, RunStatus,
-                             RunSubmitted, StatusChange)
+from backend.schemas import (Curve, FrameBrief, FramePublic, FramesPublic, Message, RunBrief,
+                             RunCreate, RunPublic, RunsPublic, RunStatus, RunSubmitted)
 from mesocrete.io.arrays import curve_from_npz, frame_arrays, mesh_arrays
 from mesocrete.mechanics.result import CURVE_COLUMNS
+from mesocrete.spec import hash_canonical
 
 router = APIRouter(prefix="/simulations", tags=["simulations"])
 
@@ -34,39 +36,6 @@ MAX_PAGE_SIZE = get_settings().max_page_size
 
 NOT_FOUND = {404: {"model": Message, "description": "Run not found"}}
 NO_RESULTS = {409: {"model": Message, "description": "The run has no results (yet)"}}
-
-
-def _url(run_id: str) -> str:
-    return f"/api/simulations/{run_id}"
-
-
-def _progress(value: dict[str, Any] | None) -> Progress | None:
-    if not value or "fraction" not in value:
-        return None
-    fields = {k: value.get(k) for k in Progress.model_fields}
-    return Progress.model_validate(fields)
-
-
-def _brief_fields(run: Run, progress: dict[str, Any] | None) -> dict[str, Any]:
-    return dict(id=run.id, url=_url(run.id), name=run.name, preset=run.preset,
-                tags=run.tag_names, status=run.status, spec_hash=run.spec_hash, seed=run.seed,
-                version=run.version, progress=_progress(progress or run.progress),
-                summary=run.summary, error=run.error, created_at=run.created_at,
-                started_at=run.started_at, finished_at=run.finished_at)
-
-
-def _public(run: Run, progress: dict[str, Any] | None = None) -> RunPublic:
-    url = _url(run.id)
-    spec = json.loads(run.spec_canonical)
-    spec = {"name": run.spec_label, **spec}
-    return RunPublic(
-        **_brief_fields(run, progress), spec=spec,
-        status_history=[StatusChange.model_validate(h) for h in run.status_history],
-        estimated_cells=run.estimated_cells, estimated_seconds=run.estimated_seconds,
-        job_timeout_s=run.job_timeout_s, worker_name=run.worker_name,
-        wall_time_s=run.wall_time_s, updated_at=run.updated_at,
-        links=RunLinks(self=url, mesh=f"{url}/mesh", curve=f"{url}/curve",
-                       frames=f"{url}/frames", export=f"{url}/export", cancel=f"{url}/cancel"))
 
 
 def _run_or_404(session, run_id: str) -> Run:
@@ -95,27 +64,31 @@ def _utc(value: datetime | None) -> datetime | None:
     "", status_code=202, response_model=RunSubmitted,
     responses={200: {"model": RunSubmitted, "description": "Identical spec already run: the archived run"},
                401: {"model": Message}, 429: {"model": Message}, 503: {"model": Message}})
-def submit_simulation(body: RunCreate, session: SessionDep, queue: QueueDep,
-                      settings: SettingsDep, client: WriteClientDep,
-                      response: Response) -> RunSubmitted:
+async def submit_simulation(body: RunCreate, request: Request, queue: QueueDep,
+                            settings: SettingsDep, client: WriteClientDep) -> Response:
     """Validate, hash, return the archived run for an identical spec and solver version
     (200, `cached: true`), else archive and enqueue a new run (202)."""
-    submitted = submit_run(session=session, queue=queue, settings=settings, client=client,
-                           spec=body.spec, name=body.name, tags=body.tags)
-    if submitted.cached:
-        response.status_code = 200
-    else:
-        response.headers["Location"] = submitted.url
-    return submitted
+    def archive_and_enqueue() -> RunSubmitted:
+        with request.app.state.sessionmaker() as session:
+            return submit_run(session=session, queue=queue, settings=settings, client=client,
+                              spec=body.spec, name=body.name, tags=body.tags)
+
+    # Validation ran on the event loop; the blocking archive and Redis writes take one
+    # thread-pool hop. The body is encoded here: RunSubmitted needs no second validation.
+    submitted = await run_in_threadpool(archive_and_enqueue)
+    headers = {} if submitted.cached else {"Location": submitted.url}
+    return Response(submitted.model_dump_json(), status_code=200 if submitted.cached else 202,
+                    media_type="application/json", headers=headers)
 
 
 def submit_run(*, session, queue, settings, client: str, spec, name: str | None,
                tags: list[str]) -> RunSubmitted:
     """The archive-or-enqueue step shared by single runs and studies (raises 429/503)."""
-    spec_hash, version = spec.spec_hash(), mesocrete.__version__
+    spec_canonical, version = spec.canonical_json(), mesocrete.__version__
+    spec_hash = hash_canonical(spec_canonical)
     cached = crud.find_cached_run(session, spec_hash=spec_hash, version=version)
     if cached is not None:
-        return RunSubmitted(id=cached.id, url=_url(cached.id), status="finished", cached=True,
+        return RunSubmitted(id=cached.id, url=run_url(cached.id), status="finished", cached=True,
                             spec_hash=spec_hash, version=version, summary=cached.summary)
     limit = settings.max_active_runs_per_client
     if limit and crud.count_active_runs(session, client=client) >= limit:
@@ -124,14 +97,15 @@ def submit_run(*, session, queue, settings, client: str, spec, name: str | None,
     cost = estimate_cost(spec, spring_updates_per_s=settings.spring_updates_per_s,
                          timeout_min_s=settings.job_timeout_min_s,
                          timeout_max_s=settings.job_timeout_max_s)
-    run = crud.create_run(session, run_id=str(uuid.uuid4()), spec=spec, version=version,
+    run = crud.create_run(session, run_id=str(uuid.uuid4()), spec=spec,
+                          spec_canonical=spec_canonical, spec_hash=spec_hash, version=version,
                           name=name, tags=tags, client=client, cost=cost)
     try:
         enqueue_run(queue, run=run, settings=settings)
     except RedisError as exc:
         crud.mark_failed(session, run_id=run.id, message=f"could not enqueue the job: {exc}")
         raise HTTPException(503, "The job queue (Redis) is unreachable; try again later")
-    return RunSubmitted(id=run.id, url=_url(run.id), status="queued", cached=False,
+    return RunSubmitted(id=run.id, url=run_url(run.id), status="queued", cached=False,
                         spec_hash=spec_hash, version=version)
 
 
@@ -158,29 +132,30 @@ def list_simulations(
                               created_before=_utc(created_before))
     runs, count = crud.list_runs(session, filters=filters, limit=min(limit, settings.max_page_size),
                                  offset=offset)
-    return RunsPublic(data=[RunBrief(**_brief_fields(r, None)) for r in runs], count=count,
+    return RunsPublic(data=[RunBrief(**brief_fields(r, None)) for r in runs], count=count,
                       limit=limit, offset=offset)
 
 
 @router.get("/{run_id}", response_model=RunPublic, responses=NOT_FOUND)
-def get_simulation(run_id: str, session: SessionDep, queue: QueueDep,
-                   settings: SettingsDep) -> RunPublic:
+async def get_simulation(run_id: str, request: Request) -> Response:
     """Spec, status, live progress, summary, error, timestamps and status history."""
-    run = _run_or_404(session, run_id)
-    live = reconcile(session, run=run, queue=queue, settings=settings)
-    return _public(run, live)
+    body = await request.app.state.run_views.answer(run_id)
+    if body is None:
+        raise HTTPException(404, "Run not found")
+    return Response(body, media_type="application/json")
 
 
 @router.post("/{run_id}/cancel", response_model=RunPublic,
              responses={**NOT_FOUND, 401: {"model": Message},
                         409: {"model": Message, "description": "The run already ended"}})
 def cancel_simulation(run_id: str, session: SessionDep, queue: QueueDep,
-                      settings: SettingsDep, client: WriteClientDep) -> RunPublic:
+                      settings: SettingsDep, client: WriteClientDep,
+                      request: Request) -> RunPublic:
     """Cancel a queued run or stop a running one (the run records `canceled`)."""
     run = _run_or_404(session, run_id)
     reconcile(session, run=run, queue=queue, settings=settings)
     if run.status == "canceled":
-        return _public(run)
+        return run_public(run)
     if run.status not in ("queued", "running"):
         raise HTTPException(409, f"Run already {run.status}")
     try:
@@ -188,8 +163,9 @@ def cancel_simulation(run_id: str, session: SessionDep, queue: QueueDep,
     except RedisError:
         raise HTTPException(503, "The job queue (Redis) is unreachable; try again later")
     crud.mark_canceled(session, run_id=run.id, detail=f"canceled by {client} (job {action})")
+    request.app.state.run_views.forget(run.id)
     session.refresh(run)
-    return _public(run)
+    return run_public(run)
 
 
 # --- results -----------------------------------------------------------------------------
@@ -359,7 +335,7 @@ def export_simulation(
                         headers={"Content-Disposition": f'attachment; filename="{name}"'})
     chosen = _pick_frame(session, run, frame) if frame is not None else None
     bundle = {
-        "run": json.loads(_public(run).model_dump_json()),
+        "run": json.loads(run_public(run).model_dump_json()),
         "curve": _curve_json(curve_from_npz(result.curve_npz)),
         "frames": [{"index": i, "strain": e, "stress_mpa": s, "is_peak": p}
                    for i, e, s, p in crud.list_frames(session, run_id=run.id)],

@@ -1,0 +1,41 @@
+"""Archive rows as API bodies: a Run (and its live progress) as RunBrief / RunPublic."""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+from backend.models import Run
+from backend.schemas import Progress, RunLinks, RunPublic, StatusChange
+
+
+def run_url(run_id: str) -> str:
+    return f"/api/simulations/{run_id}"
+
+
+def progress_model(value: dict[str, Any] | None) -> Progress | None:
+    if not value or "fraction" not in value:
+        return None
+    return Progress.model_validate({k: value.get(k) for k in Progress.model_fields})
+
+
+def brief_fields(run: Run, progress: dict[str, Any] | None) -> dict[str, Any]:
+    """RunBrief's fields; `progress` (live, from the job) wins over the row's copy."""
+    return dict(id=run.id, url=run_url(run.id), name=run.name, preset=run.preset,
+                tags=run.tag_names, status=run.status, spec_hash=run.spec_hash, seed=run.seed,
+                version=run.version, progress=progress_model(progress or run.progress),
+                summary=run.summary, error=run.error, created_at=run.created_at,
+                started_at=run.started_at, finished_at=run.finished_at)
+
+
+def run_public(run: Run, progress: dict[str, Any] | None = None) -> RunPublic:
+    url = run_url(run.id)
+    spec = {"name": run.spec_label, **json.loads(run.spec_canonical)}
+    return RunPublic(
+        **brief_fields(run, progress), spec=spec,
+        status_history=[StatusChange.model_validate(h) for h in run.status_history],
+        estimated_cells=run.estimated_cells, estimated_seconds=run.estimated_seconds,
+        job_timeout_s=run.job_timeout_s, worker_name=run.worker_name,
+        wall_time_s=run.wall_time_s, updated_at=run.updated_at,
+        links=RunLinks(self=url, mesh=f"{url}/mesh", curve=f"{url}/curve",
+                       frames=f"{url}/frames", export=f"{url}/export", cancel=f"{url}/cancel"))

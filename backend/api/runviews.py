@@ -1,0 +1,135 @@
+"""The answer to GET /api/simulations/{id}, cheap enough for many clients polling.
+
+Between its status changes a run's archive row changes only by progress writes, and the
+RQ job's hash in Redis carries the same progress. So each API process keeps its last
+reading of a row, and a GET
+
+- of a finished or canceled run (final: crud never moves a run out of these) is answered
+  from the kept bytes;
+- of a queued, running or failed run (`rq requeue` can run a failed job again) reads the
+  job's status and progress with one asynchronous HMGET, and answers from the kept row
+  with the job's progress when the job's status agrees with the row's (AGREES);
+- otherwise (first GET in this process, the job started, ended, was stopped, requeued or
+  is gone, the kept row is older than ROW_MAX_AGE_S, or the RQ registry cleanup is due)
+  re-reads and reconciles the row in the thread pool (backend.jobqueue.reconcile), as an
+  uncached GET does.
+
+Server CPU per GET of a queued run, 50 clients (bench/bench_api.py's load generator):
+0.5 ms from the kept row, 2.2 ms when the row is re-read (thread-pool hop, ORM, encoding).
+Everything but the re-read runs on the event loop, so the cache needs no lock; the
+cancel route, in the thread pool, only drops an entry (a dict pop, atomic).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections import OrderedDict
+from dataclasses import dataclass
+from typing import Any
+
+from redis.asyncio import Redis as AsyncRedis
+from redis.exceptions import RedisError
+from rq import Queue
+from rq.job import Job
+from sqlalchemy.orm import Session, sessionmaker
+from starlette.concurrency import run_in_threadpool
+
+from backend import crud
+from backend.api.presenters import progress_model, run_public
+from backend.core.config import Settings
+from backend.jobqueue import (SNAPSHOT_FIELDS, JobSnapshot, reconcile, registry_cleanup_due,
+                              snapshot_from_fields)
+
+#: Longest a kept row of an active run is used. Between status changes only progress
+#: writes change the row, and the job's hash carries those; this bounds what Redis would
+#: not show (a second copy of a job marking the run running again, say).
+ROW_MAX_AGE_S = 30.0
+#: Runs kept per process (least recently asked-for dropped first).
+MAX_ENTRIES = 4096
+FINAL = ("finished", "canceled")
+#: RQ job statuses (None: no job) that agree with a row's status; else the row is re-read.
+AGREES = {"queued": ("queued", "deferred", "scheduled"), "running": ("started",),
+          "failed": ("failed", None)}
+
+
+@dataclass
+class _Kept:
+    status: str
+    read_at: float
+    body: dict[str, Any] | None = None      # active run: RunPublic as JSON types
+    encoded: bytes | None = None            # final run: the whole answer
+
+
+def _encode(body: dict[str, Any]) -> bytes:
+    return json.dumps(body, separators=(",", ":")).encode()
+
+
+class RunViews:
+    def __init__(self, *, sessions: sessionmaker[Session], queue: Queue, settings: Settings,
+                 redis: AsyncRedis):
+        self._sessions, self._queue, self._settings = sessions, queue, settings
+        self._redis = redis
+        self._kept: OrderedDict[str, _Kept] = OrderedDict()
+
+    async def answer(self, run_id: str) -> bytes | None:
+        """The JSON of GET /api/simulations/{run_id}; None if there is no such run."""
+        kept = self._kept.get(run_id)
+        if kept is not None and kept.encoded is not None:
+            self._kept.move_to_end(run_id)
+            return kept.encoded
+        try:
+            snapshot = snapshot_from_fields(
+                await self._redis.hmget(Job.key_for(run_id), SNAPSHOT_FIELDS))
+        except RedisError:
+            return await self._reread(run_id, None)  # reconcile serves the row without Redis
+        if (kept is not None and time.monotonic() - kept.read_at < ROW_MAX_AGE_S
+                and snapshot.status in AGREES.get(kept.status, ())
+                and not registry_cleanup_due(self._queue)):
+            self._kept.move_to_end(run_id)
+            return _encode(self._with_live_progress(kept, snapshot))
+        return await self._reread(run_id, snapshot)
+
+    def forget(self, run_id: str) -> None:
+        """Drop the kept row (this process changed the run)."""
+        self._kept.pop(run_id, None)
+
+    @staticmethod
+    def _with_live_progress(kept: _Kept, snapshot: JobSnapshot) -> dict[str, Any]:
+        """The kept body with the job's progress, and the row's updated_at as its latest
+        progress write left it (the worker stamps the job's copy with the same time)."""
+        progress = snapshot.meta.get("progress") if kept.status == "running" else None
+        live = progress_model(progress) if isinstance(progress, dict) else None
+        if live is None:
+            return kept.body
+        body = {**kept.body, "progress": live.model_dump(mode="json")}
+        if body["progress"]["updated_at"] is not None:
+            body["updated_at"] = max(body["updated_at"], body["progress"]["updated_at"])
+        return body
+
+    async def _reread(self, run_id: str, snapshot: JobSnapshot | None) -> bytes | None:
+        read_at = time.monotonic()
+        loaded = await run_in_threadpool(self._load, run_id, snapshot)
+        if loaded is None:
+            self.forget(run_id)
+            return None
+        status, body = loaded
+        kept = _Kept(status=status, read_at=read_at)
+        if status in FINAL:
+            kept.encoded = _encode(body)
+        else:
+            kept.body = body
+        self._kept[run_id] = kept
+        self._kept.move_to_end(run_id)
+        while len(self._kept) > MAX_ENTRIES:
+            self._kept.popitem(last=False)
+        return kept.encoded if kept.encoded is not None else _encode(body)
+
+    def _load(self, run_id: str, snapshot: JobSnapshot | None) -> tuple[str, dict[str, Any]] | None:
+        with self._sessions() as session:
+            run = crud.get_run(session, run_id=run_id)
+            if run is None:
+                return None
+            live = reconcile(session, run=run, queue=self._queue, settings=self._settings,
+                             snapshot=snapshot)
+            return run.status, run_public(run, live).model_dump(mode="json")
