@@ -34,22 +34,30 @@ def preset_of(spec: SpecimenSpec) -> str | None:
 
 
 @dataclass(frozen=True)
-class QueuedRun:
-    """What enqueueing a new run needs to know of it."""
+class NewRun:
+    """A run about to be archived as queued: its row and tags (see insert_runs)."""
 
-    id: str
-    job_timeout_s: int
-    estimated_cells: int
+    row: dict[str, Any]
+    tags: tuple[str, ...]
+
+    @property
+    def id(self) -> str:
+        return self.row["id"]
+
+    @property
+    def job_timeout_s(self) -> int:
+        return self.row["job_timeout_s"]
+
+    @property
+    def estimated_cells(self) -> int:
+        return self.row["estimated_cells"]
 
 
-def create_run(session: Session, *, run_id: str, spec: SpecimenSpec, spec_canonical: str,
-               spec_hash: str, version: str, name: str | None, tags: Iterable[str],
-               client: str | None, cost: CostEstimate) -> QueuedRun:
-    """Archive a new queued run (committed). `spec_canonical` and `spec_hash` are the
-    spec's (SpecimenSpec.canonical_json / spec_hash), computed once by the caller.
-
-    Plain INSERTs rather than session.add(): the ORM's unit of work was a quarter of a
-    POST's cost (bench/bench_api.py), and nothing else in the session needs the object."""
+def new_run(*, run_id: str, spec: SpecimenSpec, spec_canonical: str, spec_hash: str,
+            version: str, name: str | None, tags: Iterable[str], client: str | None,
+            cost: CostEstimate) -> NewRun:
+    """`spec_canonical` and `spec_hash` are the spec's (SpecimenSpec.canonical_json,
+    spec_hash), computed once by the caller."""
     now = utc_now()
     row = dict(
         id=run_id, name=name if name is not None else spec.name, preset=preset_of(spec),
@@ -58,13 +66,22 @@ def create_run(session: Session, *, run_id: str, spec: SpecimenSpec, spec_canoni
         status_history=[_history_entry("queued", now)], client=client,
         estimated_cells=cost.cells, estimated_seconds=cost.seconds,
         job_timeout_s=cost.timeout_s, created_at=now, updated_at=now)
+    return NewRun(row=row, tags=tuple(sorted(set(tags))))
+
+
+def insert_runs(session: Session, runs: Sequence[NewRun]) -> None:
+    """Archive new runs in one transaction (committed).
+
+    Plain multi-row INSERTs rather than session.add(): the ORM's unit of work was a
+    quarter of a POST's cost (bench/bench_api.py), and nothing else needs the objects."""
+    if not runs:
+        return
     connection = session.connection()
-    connection.execute(Run.__table__.insert(), row)
-    tag_rows = [dict(run_id=run_id, tag=t) for t in sorted(set(tags))]
+    connection.execute(Run.__table__.insert(), [r.row for r in runs])
+    tag_rows = [dict(run_id=r.id, tag=t) for r in runs for t in r.tags]
     if tag_rows:
         connection.execute(RunTag.__table__.insert(), tag_rows)
     session.commit()
-    return QueuedRun(id=run_id, job_timeout_s=cost.timeout_s, estimated_cells=cost.cells)
 
 
 def run_spec(run: Run) -> SpecimenSpec:
@@ -79,25 +96,39 @@ def get_run(session: Session, *, run_id: str) -> Run | None:
     return session.scalars(query).unique().one_or_none()
 
 
+def get_runs(session: Session, *, run_ids: Sequence[str]) -> dict[str, Run]:
+    """The runs (with their tags: one more query for all of them) that exist, by id."""
+    if not run_ids:
+        return {}
+    return {run.id: run for run in session.scalars(select(Run).where(Run.id.in_(run_ids)))}
+
+
 @dataclass(frozen=True)
 class CachedRun:
     id: str
     summary: dict[str, Any] | None
 
 
-def find_cached_run(session: Session, *, spec_hash: str, version: str) -> CachedRun | None:
-    """The newest finished run of this spec hash and solver version."""
-    query = (select(Run.id, Run.summary).where(Run.spec_hash == spec_hash, Run.version == version,
-                                               Run.status == "finished")
-             .order_by(Run.finished_at.desc()).limit(1))
-    row = session.connection().execute(query).first()
-    return CachedRun(id=row.id, summary=row.summary) if row is not None else None
+def find_cached_runs(session: Session, *, spec_hashes: Iterable[str],
+                     version: str) -> dict[str, CachedRun]:
+    """The newest finished run of each spec hash (of this solver version) that has one."""
+    hashes = sorted(set(spec_hashes))
+    if not hashes:
+        return {}
+    query = (select(Run.spec_hash, Run.id, Run.summary)
+             .where(Run.spec_hash.in_(hashes), Run.version == version, Run.status == "finished")
+             .order_by(Run.finished_at.asc()))
+    # Ascending, so the newest of a hash is written last.
+    return {row.spec_hash: CachedRun(id=row.id, summary=row.summary)
+            for row in session.connection().execute(query)}
 
 
-def count_active_runs(session: Session, *, client: str) -> int:
-    query = select(func.count()).select_from(Run).where(
-        Run.client == client, Run.status.in_(ACTIVE_STATUSES))
-    return session.scalar(query) or 0
+def count_active_runs(session: Session, *, clients: Iterable[str]) -> dict[str, int]:
+    """Queued + running runs per client (clients with none are left out)."""
+    query = (select(Run.client, func.count()).where(
+        Run.client.in_(sorted(set(clients))), Run.status.in_(ACTIVE_STATUSES))
+        .group_by(Run.client))
+    return {client: count for client, count in session.connection().execute(query)}
 
 
 def _escape_like(text: str) -> str:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from datetime import timedelta
 from typing import Any
@@ -49,16 +50,17 @@ def make_queue(redis: Redis, name: str) -> Queue:
     return Queue(name, connection=redis, serializer=JSONSerializer)
 
 
-def enqueue_run(queue: Queue, *, run: crud.QueuedRun, settings: Settings) -> Job:
-    # One pipeline (one round trip) for everything RQ writes, instead of RQ's own two.
+def enqueue_runs(queue: Queue, *, runs: Sequence[crud.NewRun], settings: Settings) -> None:
+    """Enqueue the jobs of new runs in one pipeline (one round trip for all of them,
+    instead of RQ's two per job)."""
     with queue.connection.pipeline() as pipe:
-        job = queue.enqueue(
-            JOB_FUNCTION, run.id, job_id=run.id, job_timeout=run.job_timeout_s,
-            result_ttl=settings.result_ttl_s, failure_ttl=settings.failure_ttl_s,
-            description=f"simulate run {run.id} ({run.estimated_cells} cells)",
-            on_failure=Callback(FAILURE_CALLBACK), pipeline=pipe)
+        for run in runs:
+            queue.enqueue(
+                JOB_FUNCTION, run.id, job_id=run.id, job_timeout=run.job_timeout_s,
+                result_ttl=settings.result_ttl_s, failure_ttl=settings.failure_ttl_s,
+                description=f"simulate run {run.id} ({run.estimated_cells} cells)",
+                on_failure=Callback(FAILURE_CALLBACK), pipeline=pipe)
         pipe.execute()
-    return job
 
 
 def fetch_job(queue: Queue, run_id: str) -> Job | None:
@@ -125,15 +127,19 @@ REGISTRY_CLEANUP_INTERVAL_S = 5.0
 _last_cleanup: dict[str, float] = {}
 
 
-def registry_cleanup_due(queue: Queue) -> bool:
+def claim_registry_cleanup(queue: Queue) -> bool:
+    """True (and the next cleanup is then REGISTRY_CLEANUP_INTERVAL_S away) if this
+    process's cleanup of the queue's started-job registry is due: the caller runs it."""
+    now = time.monotonic()
     last = _last_cleanup.get(queue.name)
-    return last is None or time.monotonic() - last >= REGISTRY_CLEANUP_INTERVAL_S
+    if last is not None and now - last < REGISTRY_CLEANUP_INTERVAL_S:
+        return False
+    _last_cleanup[queue.name] = now
+    return True
 
 
 def cleanup_started_registry(queue: Queue) -> None:
-    if not registry_cleanup_due(queue):
-        return
-    _last_cleanup[queue.name] = time.monotonic()
+    """Move the jobs of dead workers to the failed registry (their status becomes failed)."""
     StartedJobRegistry(queue.name, connection=queue.connection,
                        serializer=JSONSerializer).cleanup()
 
@@ -153,7 +159,7 @@ def reconcile(session: Session, *, run: Run, queue: Queue, settings: Settings,
     if run.status not in ("queued", "running"):
         return None
     try:
-        if registry_cleanup_due(queue):
+        if claim_registry_cleanup(queue):
             cleanup_started_registry(queue)
             snapshot = None                     # the cleanup may have failed the job
         if snapshot is None:

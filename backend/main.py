@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import gc
 from contextlib import asynccontextmanager
 from pathlib import Path
 
@@ -17,6 +18,7 @@ from sqlalchemy.orm import sessionmaker
 import mesocrete
 from backend.api.main import api_router
 from backend.api.runviews import RunViews
+from backend.api.submissions import SubmitBatcher
 from backend.core.config import Settings, get_settings
 from backend.core.db import create_archive_engine
 from backend.jobqueue import connect_async_redis, connect_redis, make_queue
@@ -32,6 +34,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
+        # Everything imported and built so far lives as long as the process: out of the
+        # collector's reach, a full collection no longer walks it (it stalled every
+        # request in flight for ~90 ms, a few times a second under load).
+        gc.freeze()
         yield
         engine.dispose()
         redis.close()
@@ -50,6 +56,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.sessionmaker = sessionmaker(engine, expire_on_commit=False)
     app.state.redis = redis
     app.state.queue = make_queue(redis, settings.queue_name)
+    app.state.submissions = SubmitBatcher(sessions=app.state.sessionmaker, queue=app.state.queue,
+                                          settings=settings)
     app.state.run_views = RunViews(sessions=app.state.sessionmaker, queue=app.state.queue,
                                    settings=settings, redis=async_redis)
 

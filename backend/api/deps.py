@@ -18,6 +18,7 @@ from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from rq import Queue
 from sqlalchemy.orm import Session
 
+from backend.api.submissions import SubmitBatcher
 from backend.core.config import Settings
 
 
@@ -34,9 +35,14 @@ async def get_queue(request: Request) -> Queue:
     return request.app.state.queue
 
 
+async def get_submissions(request: Request) -> SubmitBatcher:
+    return request.app.state.submissions
+
+
 SettingsDep = Annotated[Settings, Depends(get_app_settings)]
 SessionDep = Annotated[Session, Depends(get_db)]
 QueueDep = Annotated[Queue, Depends(get_queue)]
+SubmissionsDep = Annotated[SubmitBatcher, Depends(get_submissions)]
 
 _bearer = HTTPBearer(auto_error=False, description="Needed to write when WRITE_TOKENS is set.")
 

@@ -10,9 +10,11 @@ reading of a row, and a GET
   job's status and progress with one asynchronous HMGET, and answers from the kept row
   with the job's progress when the job's status agrees with the row's (AGREES);
 - otherwise (first GET in this process, the job started, ended, was stopped, requeued or
-  is gone, the kept row is older than ROW_MAX_AGE_S, or the RQ registry cleanup is due)
-  re-reads and reconciles the row in the thread pool (backend.jobqueue.reconcile), as an
-  uncached GET does.
+  is gone, or the kept row is older than ROW_MAX_AGE_S) re-reads and reconciles the row
+  in the thread pool (backend.jobqueue.reconcile), as an uncached GET does.
+
+Every REGISTRY_CLEANUP_INTERVAL_S one GET first runs RQ's cleanup of the started-job
+registry, which fails the jobs of dead workers: the GETs of those runs then disagree.
 
 Server CPU per GET of a queued run, 50 clients (bench/bench_api.py's load generator):
 0.5 ms from the kept row, 2.2 ms when the row is re-read (thread-pool hop, ORM, encoding).
@@ -36,10 +38,11 @@ from sqlalchemy.orm import Session, sessionmaker
 from starlette.concurrency import run_in_threadpool
 
 from backend import crud
+from backend.api.batching import Coalesced
 from backend.api.presenters import progress_model, run_public
 from backend.core.config import Settings
-from backend.jobqueue import (SNAPSHOT_FIELDS, JobSnapshot, reconcile, registry_cleanup_due,
-                              snapshot_from_fields)
+from backend.jobqueue import (SNAPSHOT_FIELDS, JobSnapshot, claim_registry_cleanup,
+                              cleanup_started_registry, reconcile, snapshot_from_fields)
 
 #: Longest a kept row of an active run is used. Between status changes only progress
 #: writes change the row, and the job's hash carries those; this bounds what Redis would
@@ -71,6 +74,7 @@ class RunViews:
         self._sessions, self._queue, self._settings = sessions, queue, settings
         self._redis = redis
         self._kept: OrderedDict[str, _Kept] = OrderedDict()
+        self._load = Coalesced(self._load_many)
 
     async def answer(self, run_id: str) -> bytes | None:
         """The JSON of GET /api/simulations/{run_id}; None if there is no such run."""
@@ -79,13 +83,15 @@ class RunViews:
             self._kept.move_to_end(run_id)
             return kept.encoded
         try:
+            if claim_registry_cleanup(self._queue):
+                # Fails the jobs of dead workers; the GETs of their runs then see it.
+                await run_in_threadpool(cleanup_started_registry, self._queue)
             snapshot = snapshot_from_fields(
                 await self._redis.hmget(Job.key_for(run_id), SNAPSHOT_FIELDS))
         except RedisError:
             return await self._reread(run_id, None)  # reconcile serves the row without Redis
         if (kept is not None and time.monotonic() - kept.read_at < ROW_MAX_AGE_S
-                and snapshot.status in AGREES.get(kept.status, ())
-                and not registry_cleanup_due(self._queue)):
+                and snapshot.status in AGREES.get(kept.status, ())):
             self._kept.move_to_end(run_id)
             return _encode(self._with_live_progress(kept, snapshot))
         return await self._reread(run_id, snapshot)
@@ -109,7 +115,7 @@ class RunViews:
 
     async def _reread(self, run_id: str, snapshot: JobSnapshot | None) -> bytes | None:
         read_at = time.monotonic()
-        loaded = await run_in_threadpool(self._load, run_id, snapshot)
+        loaded = await self._load((run_id, snapshot))
         if loaded is None:
             self.forget(run_id)
             return None
@@ -125,11 +131,18 @@ class RunViews:
             self._kept.popitem(last=False)
         return kept.encoded if kept.encoded is not None else _encode(body)
 
-    def _load(self, run_id: str, snapshot: JobSnapshot | None) -> tuple[str, dict[str, Any]] | None:
+    def _load_many(self, items: list[tuple[str, JobSnapshot | None]]
+                   ) -> list[tuple[str, dict[str, Any]] | None]:
+        """Rows read together (backend.api.batching), each reconciled with its job."""
+        loaded: dict[str, tuple[str, dict[str, Any]] | None] = {}
         with self._sessions() as session:
-            run = crud.get_run(session, run_id=run_id)
-            if run is None:
-                return None
-            live = reconcile(session, run=run, queue=self._queue, settings=self._settings,
-                             snapshot=snapshot)
-            return run.status, run_public(run, live).model_dump(mode="json")
+            runs = crud.get_runs(session, run_ids=list(dict.fromkeys(i for i, _ in items)))
+            for run_id, snapshot in items:
+                run = runs.get(run_id)
+                if run_id in loaded or run is None:
+                    loaded.setdefault(run_id, None)
+                    continue
+                live = reconcile(session, run=run, queue=self._queue, settings=self._settings,
+                                 snapshot=snapshot)
+                loaded[run_id] = run.status, run_public(run, live).model_dump(mode="json")
+        return [loaded[run_id] for run_id, _ in items]

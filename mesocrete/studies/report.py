@@ -274,7 +274,7 @@ def svg_figure(result: StudyResult, width: int = 1200, height: int = 400) -> str
     plot_w, plot_h = panel_w - left - 20, height - top - bottom
     parts = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height + 45}" '
              f'font-family="sans-serif" font-size="11">',
-             f'<rect width="100%" height="100%" fill="white"/>']
+             '<rect width="100%" height="100%" fill="white"/>']
 
     def log_range(values):
         lo, hi = math.log10(min(values)), math.log10(max(values))

@@ -10,7 +10,7 @@ from mesocrete.geometry import build_mesh
 from mesocrete.geometry.aggregates import plan_counts
 from mesocrete.geometry.mesh import (FACET_AGGREGATE, FACET_INTERFACE, FACET_MORTAR,
                                      PHASE_AGGREGATE, PHASE_MORTAR)
-from mesocrete.spec import JSCE_GRADING, Aggregates, GradingClass, SpecimenSpec
+from mesocrete.spec import JSCE_GRADING, SpecimenSpec
 
 
 def with_aggregates(spec: SpecimenSpec, **changes) -> SpecimenSpec:

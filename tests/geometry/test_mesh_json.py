@@ -3,9 +3,8 @@
 import json
 
 import numpy as np
-import pytest
 
-from mesocrete.geometry.mesh import FACET_KIND_NAMES, Mesh
+from mesocrete.geometry.mesh import FACET_KIND_NAMES
 from mesocrete.io import mesh_to_compact_dict, mesh_to_dict, write_mesh_json
 from mesocrete.io.mesh_json import COORDINATE_DECIMALS
 

@@ -5,7 +5,6 @@ mesh, curve, frames and exports, consistent with simulate() for the same spec.""
 from __future__ import annotations
 
 import csv
-import gzip
 import io
 import json
 import threading

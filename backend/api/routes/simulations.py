@@ -5,29 +5,25 @@ from __future__ import annotations
 import gzip
 import io
 import json
-import uuid
 from datetime import datetime, timezone
 from typing import Annotated, Any, Literal
 
 import numpy as np
 from fastapi import APIRouter, HTTPException, Path, Query, Request, Response
 from redis.exceptions import RedisError
-from starlette.concurrency import run_in_threadpool
 
-import mesocrete
 from backend import crud
-from backend.api.deps import QueueDep, SessionDep, SettingsDep, WriteClientDep
-from backend.api.presenters import brief_fields, run_public, run_url
+from backend.api.deps import QueueDep, SessionDep, SettingsDep, SubmissionsDep, WriteClientDep
+from backend.api.presenters import brief_fields, run_public
+from backend.api.submissions import Submission
 from backend.core.config import get_settings
-from backend.cost import estimate_cost
 from backend.jobqueue import cancel as cancel_job
-from backend.jobqueue import enqueue_run, reconcile
+from backend.jobqueue import reconcile
 from backend.models import Run, RunResult
 from backend.schemas import (Curve, FrameBrief, FramePublic, FramesPublic, Message, RunBrief,
                              RunCreate, RunPublic, RunsPublic, RunStatus, RunSubmitted)
 from mesocrete.io.arrays import curve_from_npz, frame_arrays, mesh_arrays
 from mesocrete.mechanics.result import CURVE_COLUMNS
-from mesocrete.spec import hash_canonical
 
 router = APIRouter(prefix="/simulations", tags=["simulations"])
 
@@ -64,49 +60,16 @@ def _utc(value: datetime | None) -> datetime | None:
     "", status_code=202, response_model=RunSubmitted,
     responses={200: {"model": RunSubmitted, "description": "Identical spec already run: the archived run"},
                401: {"model": Message}, 429: {"model": Message}, 503: {"model": Message}})
-async def submit_simulation(body: RunCreate, request: Request, queue: QueueDep,
-                            settings: SettingsDep, client: WriteClientDep) -> Response:
+async def submit_simulation(body: RunCreate, submissions: SubmissionsDep,
+                            client: WriteClientDep) -> Response:
     """Validate, hash, return the archived run for an identical spec and solver version
     (200, `cached: true`), else archive and enqueue a new run (202)."""
-    def archive_and_enqueue() -> RunSubmitted:
-        with request.app.state.sessionmaker() as session:
-            return submit_run(session=session, queue=queue, settings=settings, client=client,
-                              spec=body.spec, name=body.name, tags=body.tags)
-
-    # Validation ran on the event loop; the blocking archive and Redis writes take one
-    # thread-pool hop. The body is encoded here: RunSubmitted needs no second validation.
-    submitted = await run_in_threadpool(archive_and_enqueue)
+    submitted = await submissions.submit(
+        Submission(spec=body.spec, name=body.name, tags=body.tags, client=client))
+    # Encoded here: FastAPI would validate the RunSubmitted a second time.
     headers = {} if submitted.cached else {"Location": submitted.url}
     return Response(submitted.model_dump_json(), status_code=200 if submitted.cached else 202,
                     media_type="application/json", headers=headers)
-
-
-def submit_run(*, session, queue, settings, client: str, spec, name: str | None,
-               tags: list[str]) -> RunSubmitted:
-    """The archive-or-enqueue step shared by single runs and studies (raises 429/503)."""
-    spec_canonical, version = spec.canonical_json(), mesocrete.__version__
-    spec_hash = hash_canonical(spec_canonical)
-    cached = crud.find_cached_run(session, spec_hash=spec_hash, version=version)
-    if cached is not None:
-        return RunSubmitted(id=cached.id, url=run_url(cached.id), status="finished", cached=True,
-                            spec_hash=spec_hash, version=version, summary=cached.summary)
-    limit = settings.max_active_runs_per_client
-    if limit and crud.count_active_runs(session, client=client) >= limit:
-        raise HTTPException(429, f"This client already has {limit} queued or running runs; "
-                                 "wait for them or cancel some")
-    cost = estimate_cost(spec, spring_updates_per_s=settings.spring_updates_per_s,
-                         timeout_min_s=settings.job_timeout_min_s,
-                         timeout_max_s=settings.job_timeout_max_s)
-    run = crud.create_run(session, run_id=str(uuid.uuid4()), spec=spec,
-                          spec_canonical=spec_canonical, spec_hash=spec_hash, version=version,
-                          name=name, tags=tags, client=client, cost=cost)
-    try:
-        enqueue_run(queue, run=run, settings=settings)
-    except RedisError as exc:
-        crud.mark_failed(session, run_id=run.id, message=f"could not enqueue the job: {exc}")
-        raise HTTPException(503, "The job queue (Redis) is unreachable; try again later")
-    return RunSubmitted(id=run.id, url=run_url(run.id), status="queued", cached=False,
-                        spec_hash=spec_hash, version=version)
 
 
 # --- list and inspect --------------------------------------------------------------------

@@ -26,7 +26,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from backend import crud
 from backend.api.deps import QueueDep, SessionDep, SettingsDep, WriteClientDep
-from backend.api.routes.simulations import submit_run
+from backend.api.submissions import Submission, archive_and_enqueue
 from backend.models import Run, Study, utc_now
 from backend.schemas import Message, RunSubmitted
 from mesocrete.io.arrays import curve_from_npz
@@ -141,12 +141,16 @@ def submit_study(body: StudyCreate, session: SessionDep, queue: QueueDep,
         raise _invalid("kind", f"the study has {len(plan)} runs; at most {MAX_POINTS}")
     study_id = str(uuid.uuid4())
     label = body.name or body.spec.name or body.kind
-    points = []
-    for point_label, spec, roles in plan:
-        run = submit_run(session=session, queue=queue, settings=settings, client=client,
-                         spec=spec, name=f"{label} · {point_label}",
-                         tags=[STUDY_TAG + study_id])
-        points.append(StudyPoint(label=point_label, run=run, roles=roles))
+    answers = archive_and_enqueue(
+        session, queue=queue, settings=settings,
+        submissions=[Submission(spec=spec, name=f"{label} · {point_label}",
+                                tags=[STUDY_TAG + study_id], client=client)
+                     for point_label, spec, _ in plan])
+    refused = next((a for a in answers if isinstance(a, HTTPException)), None)
+    if refused is not None:
+        raise refused          # the accepted points stay archived and queued, as runs
+    points = [StudyPoint(label=point_label, run=run, roles=roles)
+              for (point_label, _, roles), run in zip(plan, answers)]
     session.add(Study(id=study_id, kind=body.kind, name=body.name,
                       base_spec_hash=body.spec.spec_hash(), client=client,
                       points=[{"label": p.label, "run_id": p.run.id, "roles": p.roles}

@@ -1,0 +1,103 @@
+"""New runs: archive-or-reuse, archive, enqueue, for POST /api/simulations and studies.
+
+``archive_and_enqueue`` takes a batch of submissions: an identical spec already run by this
+solver version is answered with the archived run (``cached``); the others are archived as
+queued in one transaction and their jobs enqueued in one Redis pipeline.
+
+``SubmitBatcher`` feeds it the POSTs of an API process in batches (group commit,
+backend.api.batching). Server CPU per POST under 50 concurrent clients (bench/bench_api.py's
+load generator): 3.3 ms each in its own thread-pool hop, transaction and round trips
+(2.3 ms one at a time: the rest is 40 pool threads contending for the GIL), 0.7 ms in
+batches.
+"""
+
+from __future__ import annotations
+
+import uuid
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from fastapi import HTTPException
+from redis.exceptions import RedisError
+from rq import Queue
+from sqlalchemy.orm import Session, sessionmaker
+
+import mesocrete
+from backend import crud
+from backend.api.batching import Coalesced
+from backend.api.presenters import run_url
+from backend.core.config import Settings
+from backend.cost import estimate_cost
+from backend.jobqueue import enqueue_runs
+from backend.schemas import RunSubmitted
+from mesocrete.spec import SpecimenSpec, hash_canonical
+
+@dataclass(frozen=True)
+class Submission:
+    spec: SpecimenSpec
+    name: str | None
+    tags: Sequence[str]
+    client: str
+
+
+def archive_and_enqueue(session: Session, *, queue: Queue, settings: Settings,
+                        submissions: Sequence[Submission]) -> list[RunSubmitted | HTTPException]:
+    """One answer per submission, in order: the RunSubmitted, or the HTTPException to
+    raise for it (429: the client's limit of active runs; 503: Redis unreachable).
+    Database errors propagate (the whole batch is rolled back)."""
+    version = mesocrete.__version__
+    canonical = [s.spec.canonical_json() for s in submissions]
+    hashes = [hash_canonical(c) for c in canonical]
+    cached = crud.find_cached_runs(session, spec_hashes=hashes, version=version)
+    limit = settings.max_active_runs_per_client
+    active = (crud.count_active_runs(session, clients=[s.client for s in submissions])
+              if limit else {})
+    answers: list[RunSubmitted | HTTPException] = []
+    new: list[crud.NewRun] = []
+    for submission, spec_canonical, spec_hash in zip(submissions, canonical, hashes):
+        if spec_hash in cached:
+            hit = cached[spec_hash]
+            answers.append(RunSubmitted(id=hit.id, url=run_url(hit.id), status="finished",
+                                        cached=True, spec_hash=spec_hash, version=version,
+                                        summary=hit.summary))
+            continue
+        if limit and active.get(submission.client, 0) >= limit:
+            answers.append(HTTPException(
+                429, f"This client already has {limit} queued or running runs; "
+                     "wait for them or cancel some"))
+            continue
+        active[submission.client] = active.get(submission.client, 0) + 1
+        cost = estimate_cost(submission.spec, spring_updates_per_s=settings.spring_updates_per_s,
+                             timeout_min_s=settings.job_timeout_min_s,
+                             timeout_max_s=settings.job_timeout_max_s)
+        run = crud.new_run(run_id=str(uuid.uuid4()), spec=submission.spec,
+                           spec_canonical=spec_canonical, spec_hash=spec_hash, version=version,
+                           name=submission.name, tags=submission.tags,
+                           client=submission.client, cost=cost)
+        new.append(run)
+        answers.append(RunSubmitted(id=run.id, url=run_url(run.id), status="queued",
+                                    cached=False, spec_hash=spec_hash, version=version))
+    crud.insert_runs(session, new)
+    try:
+        enqueue_runs(queue, runs=new, settings=settings)
+    except RedisError as exc:
+        for run in new:
+            crud.mark_failed(session, run_id=run.id, message=f"could not enqueue the job: {exc}")
+        unreachable = HTTPException(503, "The job queue (Redis) is unreachable; try again later")
+        failed = {run.id for run in new}
+        answers = [unreachable if isinstance(a, RunSubmitted) and a.id in failed else a
+                   for a in answers]
+    return answers
+
+
+class SubmitBatcher:
+    """POST /api/simulations of one API process, written in batches (backend.api.batching)."""
+
+    def __init__(self, *, sessions: sessionmaker[Session], queue: Queue, settings: Settings):
+        self._sessions, self._queue, self._settings = sessions, queue, settings
+        self.submit = Coalesced(self._write)
+
+    def _write(self, submissions: list[Submission]) -> list[RunSubmitted | HTTPException]:
+        with self._sessions() as session:
+            return archive_and_enqueue(session, queue=self._queue, settings=self._settings,
+                                       submissions=submissions)
