@@ -2,7 +2,7 @@
 # `make run`: apply the archive's migrations, find or start Redis, then serve the API and
 # UI with uvicorn on http://127.0.0.1:8000 and start $WORKERS RQ workers. Ctrl-C stops all.
 #
-# Environment (all optional): WORKERS (1), API_PROCESSES (uvicorn processes, 1; 2 suits a PostgreSQL archive), HOST (127.0.0.1), PORT (8000), DATABASE_URL
+# Environment (all optional): WORKERS (1), API_PROCESSES (uvicorn processes, 1; 2 for many concurrent clients), HOST (127.0.0.1), PORT (8000), DATABASE_URL
 # (SQLite file data/mesocrete.db), REDIS_URL (else 127.0.0.1:6379 if it answers, else a
 # private redis-server on 127.0.0.1:$PRIVATE_REDIS_PORT), NUMBA_CACHE_DIR, NUMBA_NUM_THREADS
 # (default: CPU count / WORKERS), plus every Settings field of backend/core/config.py.

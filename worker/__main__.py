@@ -36,11 +36,13 @@ def main(argv: list[str] | None = None) -> None:
     logging.basicConfig(level=args.log_level.upper(),
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
 
-    if not args.simple and "NUMBA_THREADING_LAYER" not in os.environ:
-        # RQ's Worker forks a work-horse per job, and GNU OpenMP (the solver's first
-        # choice, mesocrete/mechanics/__init__.py) is not fork-safe once its threads
-        # run: numba would terminate the forked job. numba is not imported yet here.
-        os.environ["NUMBA_THREADING_LAYER"] = "workqueue"
+    if not args.simple:
+        # RQ's Worker forks a work-horse per job, and GNU OpenMP is not fork-safe once
+        # its threads have run (numba terminates the forked job): TBB, else workqueue
+        # (mesocrete/mechanics/__init__.py; NUMBA_THREADING_LAYER, if set, wins).
+        from mesocrete.mechanics import use_fork_safe_threading
+
+        use_fork_safe_threading()
 
     settings = get_settings()
     redis = connect_redis(settings.redis_url)

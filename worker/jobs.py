@@ -167,7 +167,10 @@ def run_simulation(run_id: str) -> dict[str, Any]:
             result = simulate(spec, on_progress=reporter)
         wall = time.perf_counter() - started
         if job is not None:
+            import numba
+
             job.meta["numba_compilations"] = compilations[0]
+            job.meta["threading_layer"] = numba.threading_layer()
             job.meta["simulate_s"] = wall
             job.save_meta()
 
