@@ -120,6 +120,21 @@ def job_snapshot(queue: Queue, run_id: str) -> JobSnapshot:
     return snapshot
 
 
+def job_snapshots(queue: Queue, run_ids: Sequence[str]) -> dict[str, JobSnapshot]:
+    """job_snapshot of several jobs, their hashes read in one pipeline."""
+    if not run_ids:
+        return {}
+    with queue.connection.pipeline(transaction=False) as pipe:
+        for run_id in run_ids:
+            pipe.hmget(Job.key_for(run_id), SNAPSHOT_FIELDS)
+        snapshots = {run_id: snapshot_from_fields(values)
+                     for run_id, values in zip(run_ids, pipe.execute())}
+    for run_id, snapshot in snapshots.items():
+        if snapshot.status == JobStatus.FAILED.value:
+            snapshot.error = failure_message(queue, run_id)
+    return snapshots
+
+
 #: StartedJobRegistry.cleanup() (which moves jobs of dead workers to the failed registry)
 #: costs several Redis round trips; run it at most this often per process and queue, not on
 #: every GET of an active run. Workers run the same cleanup in their own maintenance.

@@ -30,6 +30,7 @@ class Coalesced(Generic[Item, Answer]):
         self._fn, self._max_batch = fn, max_batch
         self._waiting: list[tuple[Item, asyncio.Future]] = []
         self._running = False
+        self._task: asyncio.Task | None = None   # held: the loop keeps only a weak one
 
     async def __call__(self, item: Item) -> Answer:
         loop = asyncio.get_running_loop()
@@ -37,7 +38,7 @@ class Coalesced(Generic[Item, Answer]):
         self._waiting.append((item, future))
         if not self._running:
             self._running = True
-            loop.create_task(self._run_all())
+            self._task = loop.create_task(self._run_all())
         answer = await future
         if isinstance(answer, BaseException):
             raise answer

@@ -42,7 +42,9 @@ from backend.api.batching import Coalesced
 from backend.api.presenters import progress_model, run_public
 from backend.core.config import Settings
 from backend.jobqueue import (SNAPSHOT_FIELDS, JobSnapshot, claim_registry_cleanup,
-                              cleanup_started_registry, reconcile, snapshot_from_fields)
+                              cleanup_started_registry, job_snapshots, reconcile,
+                              snapshot_from_fields)
+from backend.models import ACTIVE_STATUSES
 
 #: Longest a kept row of an active run is used. Between status changes only progress
 #: writes change the row, and the job's hash carries those; this bounds what Redis would
@@ -82,6 +84,8 @@ class RunViews:
         if kept is not None and kept.encoded is not None:
             self._kept.move_to_end(run_id)
             return kept.encoded
+        if kept is None:
+            return await self._reread(run_id, None)  # the job is read with the row
         try:
             if claim_registry_cleanup(self._queue):
                 # Fails the jobs of dead workers; the GETs of their runs then see it.
@@ -137,11 +141,18 @@ class RunViews:
         loaded: dict[str, tuple[str, dict[str, Any]] | None] = {}
         with self._sessions() as session:
             runs = crud.get_runs(session, run_ids=list(dict.fromkeys(i for i, _ in items)))
+            unread = [i for i, snapshot in items
+                      if snapshot is None and i in runs and runs[i].status in ACTIVE_STATUSES]
+            try:
+                jobs = job_snapshots(self._queue, unread)  # one round trip for the batch
+            except RedisError:
+                jobs = {}                                  # reconcile tries, then goes on
             for run_id, snapshot in items:
                 run = runs.get(run_id)
                 if run_id in loaded or run is None:
                     loaded.setdefault(run_id, None)
                     continue
+                snapshot = snapshot or jobs.get(run_id)
                 live = reconcile(session, run=run, queue=self._queue, settings=self._settings,
                                  snapshot=snapshot)
                 loaded[run_id] = run.status, run_public(run, live).model_dump(mode="json")
