@@ -211,10 +211,11 @@ def main(argv: list[str] | None = None) -> None:
 
         asyncio.run(_concurrent(base, args.clients, gets(ids, 3 * len(ids))))
         get = asyncio.run(_concurrent(base, args.clients, gets(ids, args.requests)))
-        # First reads: archived runs no request has touched (the archive row is read).
+        # First reads: finished archived runs no request has touched (the row is read),
+        # as when the lab browses the archive.
         archived = [r["id"] for offset in range(0, args.requests, 200)
                     for r in httpx.get(f"{base}/api/simulations",
-                                       params={"tag": "study-3", "limit": 200,
+                                       params={"status": "finished", "limit": 200,
                                                "offset": offset}).json()["data"]]
         get_first = asyncio.run(_concurrent(base, args.clients,
                                             gets(archived, min(len(archived), args.requests))))
