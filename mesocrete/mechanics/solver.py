@@ -111,12 +111,13 @@ class SolverState:
         }
 
 
-#: Networks with fewer edges than this (about 6 700 cells) are solved on one thread; the
-#: paper's specimens at 2 mm have 0.9 (C3) to 15 (C1) thousand edges. A second thread
-#: gains 1.3–2× when the other core is free and loses up to 10× when another process
-#: holds it (OpenMP spins at its barriers; mechanics/__init__.py). The
-#: environment variable MESOCRETE_PARALLEL_MIN_EDGES overrides it (0: always parallel).
-PARALLEL_MIN_EDGES = int(os.environ.get("MESOCRETE_PARALLEL_MIN_EDGES", "20000"))
+#: Networks with fewer edges than this (about 700 cells) are solved on one thread, where
+#: a second one costs more in scheduling than it gains (TBB, 307 cells / 877 edges: 0.9×;
+#: C2, 3 700 edges: 1.5× faster to the peak, 7.2 -> 4.7 s, and no slower with the other
+#: core busy; bench/bench_solver.py). The paper's specimens at 2 mm have 0.9 (C3) to 15
+#: (C1) thousand edges. The environment variable MESOCRETE_PARALLEL_MIN_EDGES overrides it
+#: (0: always parallel).
+PARALLEL_MIN_EDGES = int(os.environ.get("MESOCRETE_PARALLEL_MIN_EDGES", "2000"))
 
 
 def solver_threads(network: Network, available: int) -> int:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import asyncio
 import threading
+from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
@@ -13,18 +14,23 @@ from backend.api.batching import Coalesced
 
 
 def _run(coroutine):
-    return asyncio.run(coroutine)
+    """asyncio.run in a thread of its own: the browser tests' Playwright keeps an event
+    loop running in the main thread for the whole session."""
+    with ThreadPoolExecutor(1) as thread:
+        return thread.submit(asyncio.run, coroutine).result()
 
 
 def test_concurrent_calls_share_batches_and_keep_their_answers():
     batches: list[list[int]] = []
+    loop_thread: list[threading.Thread] = []
 
     def square_all(items: list[int]) -> list[int]:
-        assert threading.current_thread() is not threading.main_thread()  # in the pool
+        assert threading.current_thread() is not loop_thread[0]  # in the thread pool
         batches.append(items)
         return [k * k for k in items]
 
     async def main():
+        loop_thread.append(threading.current_thread())
         square = Coalesced(square_all, max_batch=16)
         return await asyncio.gather(*(square(k) for k in range(100)))
 
