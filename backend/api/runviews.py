@@ -8,18 +8,22 @@ reading of a row, and a GET
   from the kept bytes;
 - of a queued, running or failed run (`rq requeue` can run a failed job again) reads the
   job's status and progress with one asynchronous HMGET, and answers from the kept row
-  with the job's progress when the job's status agrees with the row's (AGREES);
-- otherwise (first GET in this process, the job started, ended, was stopped, requeued or
-  is gone, or the kept row is older than ROW_MAX_AGE_S) re-reads and reconciles the row
-  in the thread pool (backend.jobqueue.reconcile), as an uncached GET does.
+  with the job's progress when the job's status agrees with the row's (AGREES) and the
+  row is younger than ROW_MAX_AGE_S;
+- otherwise (first GET of the run in this process; the job started, ended, was stopped,
+  requeued or vanished; the row is old) reads and reconciles the row in the thread pool
+  (backend.jobqueue.reconcile), as an uncached GET does. Such reads that arrive together
+  go as one batch (backend.api.batching): one query for the rows, one Redis pipeline for
+  the jobs of those not yet read.
 
 Every REGISTRY_CLEANUP_INTERVAL_S one GET first runs RQ's cleanup of the started-job
 registry, which fails the jobs of dead workers: the GETs of those runs then disagree.
 
-Server CPU per GET of a queued run, 50 clients (bench/bench_api.py's load generator):
-0.5 ms from the kept row, 2.2 ms when the row is re-read (thread-pool hop, ORM, encoding).
-Everything but the re-read runs on the event loop, so the cache needs no lock; the
-cancel route, in the thread pool, only drops an entry (a dict pop, atomic).
+Server CPU per GET under 50 clients (bench/bench_api.py's load generator): 0.5 ms from the
+kept row, 2.2 ms when each request re-read its row (thread-pool hop, ORM, encoding), 0.67
+ms for a first read in batches. Everything but the reads runs on the event loop, so the
+cache needs no lock; the cancel route, in the thread pool, only drops an entry (a dict
+pop, atomic).
 """
 
 from __future__ import annotations
@@ -46,7 +50,7 @@ from backend.jobqueue import (SNAPSHOT_FIELDS, JobSnapshot, claim_registry_clean
                               snapshot_from_fields)
 from backend.models import ACTIVE_STATUSES
 
-#: Longest a kept row of an active run is used. Between status changes only progress
+#: Longest a kept row of a run not final is used. Between status changes only progress
 #: writes change the row, and the job's hash carries those; this bounds what Redis would
 #: not show (a second copy of a job marking the run running again, say).
 ROW_MAX_AGE_S = 30.0
@@ -62,7 +66,7 @@ AGREES = {"queued": ("queued", "deferred", "scheduled"), "running": ("started",)
 class _Kept:
     status: str
     read_at: float
-    body: dict[str, Any] | None = None      # active run: RunPublic as JSON types
+    body: dict[str, Any] | None = None      # run not final: RunPublic as JSON types
     encoded: bytes | None = None            # final run: the whole answer
 
 
@@ -94,7 +98,7 @@ class RunViews:
                 await self._redis.hmget(Job.key_for(run_id), SNAPSHOT_FIELDS))
         except RedisError:
             return await self._reread(run_id, None)  # reconcile serves the row without Redis
-        if (kept is not None and time.monotonic() - kept.read_at < ROW_MAX_AGE_S
+        if (time.monotonic() - kept.read_at < ROW_MAX_AGE_S
                 and snapshot.status in AGREES.get(kept.status, ())):
             self._kept.move_to_end(run_id)
             return _encode(self._with_live_progress(kept, snapshot))
