@@ -56,10 +56,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.sessionmaker = sessionmaker(engine, expire_on_commit=False)
     app.state.redis = redis
     app.state.queue = make_queue(redis, settings.queue_name)
-    app.state.submissions = SubmitBatcher(sessions=app.state.sessionmaker, queue=app.state.queue,
-                                          settings=settings)
     app.state.run_views = RunViews(sessions=app.state.sessionmaker, queue=app.state.queue,
                                    settings=settings, redis=async_redis)
+    app.state.submissions = SubmitBatcher(sessions=app.state.sessionmaker, queue=app.state.queue,
+                                          settings=settings, views=app.state.run_views)
 
     @app.exception_handler(OperationalError)
     async def _database_unavailable(_request: Request, exc: OperationalError) -> JSONResponse:

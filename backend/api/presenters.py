@@ -5,7 +5,8 @@ from __future__ import annotations
 import json
 from typing import Any
 
-from backend.models import Run
+from backend.crud import NewRun
+from backend.models import Run, RunTag
 from backend.schemas import Progress, RunLinks, RunPublic, StatusChange
 
 
@@ -39,3 +40,10 @@ def run_public(run: Run, progress: dict[str, Any] | None = None) -> RunPublic:
         wall_time_s=run.wall_time_s, updated_at=run.updated_at,
         links=RunLinks(self=url, mesh=f"{url}/mesh", curve=f"{url}/curve",
                        frames=f"{url}/frames", export=f"{url}/export", cancel=f"{url}/cancel"))
+
+
+def new_run_public(run: NewRun) -> RunPublic:
+    """RunPublic of a run just archived, from the row written (no read back)."""
+    row = Run(**run.row)
+    row.tags = [RunTag(run_id=run.id, tag=tag) for tag in run.tags]
+    return run_public(row)

@@ -43,7 +43,7 @@ from starlette.concurrency import run_in_threadpool
 
 from backend import crud
 from backend.api.batching import Coalesced
-from backend.api.presenters import progress_model, run_public
+from backend.api.presenters import new_run_public, progress_model, run_public
 from backend.core.config import Settings
 from backend.jobqueue import (SNAPSHOT_FIELDS, JobSnapshot, claim_registry_cleanup,
                               cleanup_started_registry, job_snapshots, reconcile,
@@ -104,6 +104,11 @@ class RunViews:
             return _encode(self._with_live_progress(kept, snapshot))
         return await self._reread(run_id, snapshot)
 
+    def keep_new(self, run: crud.NewRun) -> None:
+        """Keep the row of a run this process just archived (queued)."""
+        self._keep(run.id, _Kept(status="queued", read_at=time.monotonic(),
+                                 body=new_run_public(run).model_dump(mode="json")))
+
     def forget(self, run_id: str) -> None:
         """Drop the kept row (this process changed the run)."""
         self._kept.pop(run_id, None)
@@ -133,11 +138,14 @@ class RunViews:
             kept.encoded = _encode(body)
         else:
             kept.body = body
+        self._keep(run_id, kept)
+        return kept.encoded if kept.encoded is not None else _encode(body)
+
+    def _keep(self, run_id: str, kept: _Kept) -> None:
         self._kept[run_id] = kept
         self._kept.move_to_end(run_id)
         while len(self._kept) > MAX_ENTRIES:
             self._kept.popitem(last=False)
-        return kept.encoded if kept.encoded is not None else _encode(body)
 
     def _load_many(self, items: list[tuple[str, JobSnapshot | None]]
                    ) -> list[tuple[str, dict[str, Any]] | None]:

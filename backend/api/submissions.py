@@ -26,6 +26,7 @@ import mesocrete
 from backend import crud
 from backend.api.batching import Coalesced
 from backend.api.presenters import run_url
+from backend.api.runviews import RunViews
 from backend.core.config import Settings
 from backend.cost import estimate_cost
 from backend.jobqueue import enqueue_runs
@@ -40,11 +41,19 @@ class Submission:
     client: str
 
 
+@dataclass(frozen=True)
+class Outcome:
+    """What became of a submission: the answer (a RunSubmitted, or the HTTPException to
+    raise for it), and for a new run archived and enqueued, its row."""
+
+    answer: RunSubmitted | HTTPException
+    run: crud.NewRun | None = None
+
+
 def archive_and_enqueue(session: Session, *, queue: Queue, settings: Settings,
-                        submissions: Sequence[Submission]) -> list[RunSubmitted | HTTPException]:
-    """One answer per submission, in order: the RunSubmitted, or the HTTPException to
-    raise for it (429: the client's limit of active runs; 503: Redis unreachable).
-    Database errors propagate (the whole batch is rolled back)."""
+                        submissions: Sequence[Submission]) -> list[Outcome]:
+    """One outcome per submission, in order (429: the client's limit of active runs;
+    503: Redis unreachable). Database errors propagate (the whole batch is rolled back)."""
     version = mesocrete.__version__
     canonical = [s.spec.canonical_json() for s in submissions]
     hashes = [hash_canonical(c) for c in canonical]
@@ -85,19 +94,33 @@ def archive_and_enqueue(session: Session, *, queue: Queue, settings: Settings,
             crud.mark_failed(session, run_id=run.id, message=f"could not enqueue the job: {exc}")
         unreachable = HTTPException(503, "The job queue (Redis) is unreachable; try again later")
         failed = {run.id for run in new}
-        answers = [unreachable if isinstance(a, RunSubmitted) and a.id in failed else a
-                   for a in answers]
-    return answers
+        return [Outcome(unreachable if isinstance(a, RunSubmitted) and a.id in failed else a)
+                for a in answers]
+    rows = {run.id: run for run in new}
+    return [Outcome(a, rows.get(a.id) if isinstance(a, RunSubmitted) and not a.cached else None)
+            for a in answers]
 
 
 class SubmitBatcher:
-    """POST /api/simulations of one API process, written in batches (backend.api.batching)."""
+    """POST /api/simulations of one API process, written in batches (backend.api.batching).
+    A new run's row goes to `views` (RunViews) too: the client's first GET of its run,
+    usually at once, is then answered without reading the archive."""
 
-    def __init__(self, *, sessions: sessionmaker[Session], queue: Queue, settings: Settings):
+    def __init__(self, *, sessions: sessionmaker[Session], queue: Queue, settings: Settings,
+                 views: RunViews | None = None):
         self._sessions, self._queue, self._settings = sessions, queue, settings
-        self.submit = Coalesced(self._write)
+        self._views = views
+        self._write_batch = Coalesced(self._write)
 
-    def _write(self, submissions: list[Submission]) -> list[RunSubmitted | HTTPException]:
+    async def submit(self, submission: Submission) -> RunSubmitted:
+        outcome = await self._write_batch(submission)
+        if outcome.run is not None and self._views is not None:
+            self._views.keep_new(outcome.run)
+        if isinstance(outcome.answer, HTTPException):
+            raise outcome.answer
+        return outcome.answer
+
+    def _write(self, submissions: list[Submission]) -> list[Outcome]:
         with self._sessions() as session:
             return archive_and_enqueue(session, queue=self._queue, settings=self._settings,
                                        submissions=submissions)

@@ -93,3 +93,19 @@ def test_a_finished_run_is_served_without_redis(service):
     assert finished["status"] == "finished" and finished["summary"]["peak_stress_mpa"] > 0
     service.queue.connection.delete(Job.key_for(run["id"]))
     assert service.client.get(run["url"]).json() == finished
+
+
+def test_the_kept_row_of_a_new_run_is_what_the_archive_holds(service):
+    """The process that archived a run answers its first GET from the row it wrote; that
+    answer is the one a process reading the archive gives."""
+    from fastapi.testclient import TestClient
+
+    from backend.core.config import Settings
+    from backend.main import create_app
+
+    run = submit(service.client, spec_variant(SMALL_SPEC), name="kept", tags=["a", "b"])
+    assert run["id"] in service.app.state.run_views._kept           # kept at the POST
+    mine = service.client.get(run["url"]).json()
+    with TestClient(create_app(Settings())) as other:                # reads the archive
+        assert other.get(run["url"]).json() == mine
+    assert mine["status"] == "queued" and mine["tags"] == ["a", "b"] and mine["name"] == "kept"

@@ -46,8 +46,9 @@ def test_a_batch_answers_each_submission_in_order(sessions, queue):
     settings = Settings(max_active_runs_per_client=3)
     finished_spec = spec_variant(SMALL_SPEC)
     with sessions() as session:                      # an archived finished run of one spec
-        [first] = archive_and_enqueue(session, queue=queue, settings=settings,
-                                      submissions=[_submission("ip:other", finished_spec)])
+        [first] = [o.answer for o in archive_and_enqueue(
+            session, queue=queue, settings=settings,
+            submissions=[_submission("ip:other", finished_spec)])]
         assert crud.mark_running(session, run_id=first.id, worker_name="w")
         assert crud.save_result(session, run_id=first.id, mesh_json_gz=b"", mesh_npz=b"",
                                 curve_npz=b"", frames=[], summary={"peak_stress_mpa": 1.0},
@@ -57,7 +58,11 @@ def test_a_batch_answers_each_submission_in_order(sessions, queue):
     batch = [_submission(me), _submission(me, finished_spec), _submission(me),
              _submission(me), _submission(me), _submission(other)]
     with sessions() as session:
-        answers = archive_and_enqueue(session, queue=queue, settings=settings, submissions=batch)
+        outcomes = archive_and_enqueue(session, queue=queue, settings=settings, submissions=batch)
+    answers = [o.answer for o in outcomes]
+    # The row of each new run comes back with it (the API process keeps it, runviews).
+    assert [o.run.id if o.run else None for o in outcomes] == [
+        a.id if isinstance(a, RunSubmitted) and not a.cached else None for a in answers]
     kinds = ["cached" if isinstance(a, RunSubmitted) and a.cached else
              "queued" if isinstance(a, RunSubmitted) else a.status_code for a in answers]
     assert kinds == ["queued", "cached", "queued", "queued", 429, "queued"]
@@ -78,8 +83,10 @@ def test_redis_down_fails_the_new_runs_with_503(sessions, queue):
                  serializer=JSONSerializer)
     client = f"ip:{uuid.uuid4().hex}"
     with sessions() as session:
-        answers = archive_and_enqueue(session, queue=down, settings=Settings(),
-                                      submissions=[_submission(client), _submission(client)])
+        outcomes = archive_and_enqueue(session, queue=down, settings=Settings(),
+                                       submissions=[_submission(client), _submission(client)])
+    answers = [o.answer for o in outcomes]
+    assert all(o.run is None for o in outcomes)
     assert all(isinstance(a, HTTPException) and a.status_code == 503 for a in answers)
     with sessions() as session:
         rows = session.execute(select(Run.status, Run.error).where(Run.client == client)).all()

@@ -141,11 +141,11 @@ def submit_study(body: StudyCreate, session: SessionDep, queue: QueueDep,
         raise _invalid("kind", f"the study has {len(plan)} runs; at most {MAX_POINTS}")
     study_id = str(uuid.uuid4())
     label = body.name or body.spec.name or body.kind
-    answers = archive_and_enqueue(
+    answers = [outcome.answer for outcome in archive_and_enqueue(
         session, queue=queue, settings=settings,
         submissions=[Submission(spec=spec, name=f"{label} · {point_label}",
                                 tags=[STUDY_TAG + study_id], client=client)
-                     for point_label, spec, _ in plan])
+                     for point_label, spec, _ in plan])]
     refused = next((a for a in answers if isinstance(a, HTTPException)), None)
     if refused is not None:
         raise refused          # the accepted points stay archived and queued, as runs
