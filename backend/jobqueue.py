@@ -84,7 +84,6 @@ class JobSnapshot:
     status: str | None                     # RQ JobStatus value, None: no such job
     meta: dict[str, Any] = field(default_factory=dict)
     worker_name: str | None = None
-    error: str | None = None
 
 
 #: The fields of a job's hash that a snapshot reads (as RQ writes them, Job.to_dict).
@@ -92,7 +91,7 @@ SNAPSHOT_FIELDS = ("status", "meta", "worker_name")
 
 
 def snapshot_from_fields(values: list[bytes | None]) -> JobSnapshot:
-    """A JobSnapshot from the SNAPSHOT_FIELDS of a job's hash (error not read yet)."""
+    """A JobSnapshot from the SNAPSHOT_FIELDS of a job's hash."""
     status, meta, worker_name = values
     if status is None:
         return JobSnapshot(status=None)
@@ -111,28 +110,16 @@ def failure_message(queue: Queue, run_id: str) -> str | None:
     return _last_line(result.exc_string if result else None)
 
 
-def job_snapshot(queue: Queue, run_id: str) -> JobSnapshot:
-    """The job's status, meta and worker in one HMGET of its hash, and a failure's message.
-    Job.fetch on every GET of an active run cost more than the rest of the request."""
-    snapshot = snapshot_from_fields(queue.connection.hmget(Job.key_for(run_id), SNAPSHOT_FIELDS))
-    if snapshot.status == JobStatus.FAILED.value:
-        snapshot.error = failure_message(queue, run_id)
-    return snapshot
-
-
 def job_snapshots(queue: Queue, run_ids: Sequence[str]) -> dict[str, JobSnapshot]:
-    """job_snapshot of several jobs, their hashes read in one pipeline."""
+    """The jobs' status, meta and worker, their hashes read in one pipeline. Job.fetch
+    on every GET of an active run cost more than the rest of the request."""
     if not run_ids:
         return {}
     with queue.connection.pipeline(transaction=False) as pipe:
         for run_id in run_ids:
             pipe.hmget(Job.key_for(run_id), SNAPSHOT_FIELDS)
-        snapshots = {run_id: snapshot_from_fields(values)
-                     for run_id, values in zip(run_ids, pipe.execute())}
-    for run_id, snapshot in snapshots.items():
-        if snapshot.status == JobStatus.FAILED.value:
-            snapshot.error = failure_message(queue, run_id)
-    return snapshots
+        return {run_id: snapshot_from_fields(values)
+                for run_id, values in zip(run_ids, pipe.execute())}
 
 
 #: StartedJobRegistry.cleanup() (which moves jobs of dead workers to the failed registry)
@@ -178,9 +165,9 @@ def reconcile(session: Session, *, run: Run, queue: Queue, settings: Settings,
             cleanup_started_registry(queue)
             snapshot = None                     # the cleanup may have failed the job
         if snapshot is None:
-            snapshot = job_snapshot(queue, run.id)
-        elif snapshot.status == JobStatus.FAILED.value and snapshot.error is None:
-            snapshot.error = failure_message(queue, run.id)
+            snapshot = job_snapshots(queue, [run.id])[run.id]
+        failed = snapshot.status == JobStatus.FAILED.value
+        error = failure_message(queue, run.id) if failed else None
     except RedisError as exc:
         log.warning("reconcile %s: Redis unreachable (%s)", run.id, exc)
         return None
@@ -190,8 +177,8 @@ def reconcile(session: Session, *, run: Run, queue: Queue, settings: Settings,
             changed = crud.mark_failed(
                 session, run_id=run.id,
                 message="the job is no longer in the queue (Redis was flushed or the job expired)")
-    elif snapshot.status == JobStatus.FAILED.value:
-        reason = snapshot.error or "the job failed"
+    elif failed:
+        reason = error or "the job failed"
         if "AbandonedJobError" in reason or "Moved to FailedJobRegistry" in reason:
             reason = "the worker running this job stopped responding (abandoned job)"
         changed = crud.mark_failed(session, run_id=run.id, message=f"worker: {reason}")

@@ -12,7 +12,7 @@ from . import __version__, analysis
 from .geometry import build_mesh
 from .mechanics.network import build_network
 from .mechanics.result import SimulationResult
-from .mechanics.solver import FrameCallback, ProgressCallback, SolverError, compile_relax, solve
+from .mechanics.solver import FrameCallback, ProgressCallback, SolverError, solve
 from .spec import SpecimenSpec
 
 __all__ = ["simulate", "warm_up", "SolverError"]
@@ -76,17 +76,11 @@ _WARM_UP_SPEC = {
 }
 
 
-def warm_up(*, run_solver: bool = True) -> float:
+def warm_up() -> float:
     """Compile (or load from the numba cache) every kernel; returns the seconds it took.
 
     Call once per process (a worker at start-up) so that no job pays for compilation.
-    ``run_solver=False``: the solver kernel is compiled but never run, so that no OpenMP
-    thread starts in this process (a worker that forks one process per job).
     """
     started = time.perf_counter()
-    spec = SpecimenSpec.model_validate(_WARM_UP_SPEC)
-    if run_solver:
-        simulate(spec)
-    else:
-        compile_relax(build_network(build_mesh(spec), spec), spec)
+    simulate(SpecimenSpec.model_validate(_WARM_UP_SPEC))
     return time.perf_counter() - started

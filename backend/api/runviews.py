@@ -153,8 +153,9 @@ class RunViews:
         loaded: dict[str, tuple[str, dict[str, Any]] | None] = {}
         with self._sessions() as session:
             runs = crud.get_runs(session, run_ids=list(dict.fromkeys(i for i, _ in items)))
-            unread = [i for i, snapshot in items
-                      if snapshot is None and i in runs and runs[i].status in ACTIVE_STATUSES]
+            unread = list(dict.fromkeys(
+                i for i, snapshot in items
+                if snapshot is None and i in runs and runs[i].status in ACTIVE_STATUSES))
             try:
                 jobs = job_snapshots(self._queue, unread)  # one round trip for the batch
             except RedisError:

@@ -125,53 +125,28 @@ def solver_threads(network: Network, available: int) -> int:
     return available if network.n_edges >= PARALLEL_MIN_EDGES else 1
 
 
-def _kernel_arguments(network: Network, state: SolverState, timestep: TimeStep, *,
-                      max_steps: int, ramp_steps: int, plate_step: float, tolerance: float,
-                      check_every: int, damping: float, skip_balanced: bool,
-                      energy_limit_factor: float) -> tuple:
-    n = network
-    s = state
-    return (max_steps, ramp_steps, plate_step, n.top_plate, tolerance, check_every,
-            energy_limit_factor,
-            n.body_a, n.body_b, n.lever_a, n.lever_b, n.normal, n.kn, n.ks, n.law,
-            n.tensile_force, n.yield_deformation, n.cohesion, n.tan_friction, n.tan_residual,
-            n.crack_width_max, n.slip_max, n.body_edge_offsets, n.body_edge_index,
-            n.body_edge_is_b, n.free, timestep.mass, n.lever, damping, timestep.dt,
-            skip_balanced,
-            s.displacement, s.velocity, s.body_force, s.opening, s.plastic_n, s.plastic_s,
-            s.failed, s.force_n, s.force_s, s.delta_n, s.delta_s, s.edge_force, s.spring_work,
-            s.residual_sq, s.damping_work, s.kinetic, s.external_work, s.active)
-
-
 def relax(network: Network, state: SolverState, timestep: TimeStep, *, max_steps: int,
           ramp_steps: int = 0, plate_step: float = 0.0, tolerance: float,
           check_every: int, damping: float, skip_balanced: bool = False,
           energy_limit_factor: float = ENERGY_LIMIT_FACTOR) -> tuple[int, int, float]:
     """One call of the relaxation kernel; returns (steps, status, residual ratio)."""
-    arguments = _kernel_arguments(
-        network, state, timestep, max_steps=max_steps, ramp_steps=ramp_steps,
-        plate_step=plate_step, tolerance=tolerance, check_every=check_every, damping=damping,
-        skip_balanced=skip_balanced, energy_limit_factor=energy_limit_factor)
+    n = network
+    s = state
     threads = numba.get_num_threads()
     numba.set_num_threads(solver_threads(network, threads))
     try:
-        return kernels.relax(*arguments)
+        return kernels.relax(
+            max_steps, ramp_steps, plate_step, n.top_plate, tolerance, check_every,
+            energy_limit_factor,
+            n.body_a, n.body_b, n.lever_a, n.lever_b, n.normal, n.kn, n.ks, n.law,
+            n.tensile_force, n.yield_deformation, n.cohesion, n.tan_friction, n.tan_residual,
+            n.crack_width_max, n.slip_max, n.body_edge_offsets, n.body_edge_index, n.body_edge_is_b,
+            n.free, timestep.mass, n.lever, damping, timestep.dt, skip_balanced,
+            s.displacement, s.velocity, s.body_force, s.opening, s.plastic_n, s.plastic_s,
+            s.failed, s.force_n, s.force_s, s.delta_n, s.delta_s, s.edge_force, s.spring_work,
+            s.residual_sq, s.damping_work, s.kinetic, s.external_work, s.active)
     finally:
         numba.set_num_threads(threads)
-
-
-def compile_relax(network: Network, spec: SpecimenSpec) -> None:
-    """Compile (or load from the numba cache) the relaxation kernel for the argument types
-    solve() passes, without running it. For a process that forks the ones that run it (an
-    RQ worker): once it has run a parallel kernel under GNU OpenMP, numba terminates any
-    forked child that runs one (OpenMP is not fork-safe)."""
-    timestep = stable_time_step(network, spec)
-    arguments = _kernel_arguments(
-        network, SolverState.zeros(network), timestep, max_steps=1, ramp_steps=1,
-        plate_step=0.0, tolerance=spec.solver.tolerance, check_every=spec.solver.check_every,
-        damping=spec.solver.damping, skip_balanced=spec.solver.skip_balanced,
-        energy_limit_factor=ENERGY_LIMIT_FACTOR)
-    kernels.relax.compile(tuple(numba.typeof(a) for a in arguments))
 
 
 def check_status(status: int, steps: int, timestep: TimeStep) -> None:
