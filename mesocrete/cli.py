@@ -192,6 +192,12 @@ def _run(arguments: argparse.Namespace) -> int:
     print(f"{s['n_cells']} cells, {s['steps']} steps in {s['wall_time_s']:.1f} s "
           f"({s['spring_updates_per_s'] / 1e6:.1f} M spring updates/s); energy balance "
           f"error {s['energy_balance_error']:.2e}")
+    for name, label in (("peak", "at the peak"), ("last_frame", "in the last frame")):
+        pattern = s["crack_pattern"][name]
+        if pattern is not None:
+            print(f"cracks {label} (strain {pattern['strain']:.5f}): {pattern['clusters']} "
+                  f"separate, the longest spans {pattern['largest_extent']:.0%} of the "
+                  f"specimen, in {pattern['height_coverage']:.0%} of its height")
     for warning in s["warnings"]:
         print(f"warning: {warning}")
     print(f"wrote {', '.join(str(p) for p in paths.values())}")

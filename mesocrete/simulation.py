@@ -9,6 +9,7 @@ from __future__ import annotations
 import time
 
 from . import __version__, analysis
+from .cracks import summary_patterns
 from .geometry import build_mesh
 from .mechanics.network import build_network
 from .mechanics.result import SimulationResult
@@ -54,6 +55,7 @@ def simulate(spec: SpecimenSpec, *, on_progress: ProgressCallback | None = None,
         "solve_time_s": output.loop_time_s,
         "spring_updates_per_s": output.spring_updates / max(output.loop_time_s, 1e-9),
         "energy_balance_error": analysis.energy_balance_error(curve),
+        "crack_pattern": summary_patterns(mesh, output.frames),
         "energy": {name: float(curve[name][-1]) for name in
                    ("external_work", "elastic_energy", "dissipated_energy",
                     "kinetic_energy", "damping_energy")},

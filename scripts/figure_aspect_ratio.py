@@ -14,16 +14,16 @@ from __future__ import annotations
 
 import argparse
 import json
-import tempfile
 from pathlib import Path
 
 import plotly.graph_objects as go
+
+from figure_png import screenshot
 
 from mesocrete import preset
 from mesocrete.simulation import simulate
 
 SPECIMENS = {"C3": ("H/D 2", "#2b5d8a"), "C4": ("H/D 3", "#c05a00"), "C5": ("H/D 8", "#3a8a3a")}
-CHROMIUM = "/usr/bin/chromium"
 
 
 def figure(seed: int, studies: Path | None) -> go.Figure:
@@ -56,25 +56,6 @@ def figure(seed: int, studies: Path | None) -> go.Figure:
     fig.update_xaxes(gridcolor="#e5e8eb")
     fig.update_yaxes(gridcolor="#e5e8eb")
     return fig
-
-
-def screenshot(fig: go.Figure, path: Path) -> bool:
-    if not Path(CHROMIUM).exists():
-        return False
-    from playwright.sync_api import sync_playwright
-
-    with tempfile.TemporaryDirectory() as folder:
-        page_file = Path(folder) / "figure.html"
-        fig.write_html(page_file, include_plotlyjs=True, full_html=True, config={"staticPlot": True})
-        with sync_playwright() as playwright:
-            browser = playwright.chromium.launch(executable_path=CHROMIUM, headless=True,
-                                                 args=["--headless", "--no-sandbox", "--disable-gpu"])
-            page = browser.new_page(viewport={"width": 1020, "height": 720})
-            page.goto(page_file.as_uri())
-            page.wait_for_selector(".main-svg")
-            page.locator(".plotly-graph-div").screenshot(path=str(path))
-            browser.close()
-    return True
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -40,7 +40,11 @@ def test_run_writes_summary_curve_arrays_and_report(tmp_path, capsys):
     assert len(arrays["frames"]) >= 2
     report = (out / "report.html").read_text()
     assert "Plotly.newPlot" in report and "Stress-strain curve" in report
-    assert "peak stress" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "peak stress" in printed
+    peak = summary["crack_pattern"]["peak"]
+    assert peak["strain"] == summary["strain_at_peak"]
+    assert f"cracks at the peak (strain {peak['strain']:.5f}): {peak['clusters']} separate" in printed
 
 
 def test_run_rejects_an_invalid_spec_with_a_field_message(tmp_path, capsys):

@@ -113,6 +113,13 @@ function summarySection(run) {
     const text = typeof value === "number" ? (Number.isInteger(value) ? value.toLocaleString() : number(value, 4)) : String(value);
     return el("tr", { "data-key": key }, el("th", { scope: "row", text: label }), el("td", { text }), el("td", { class: "unit", text: unit }));
   });
+  // Crack pattern of the peak frame and the last frame (mesocrete/cracks.py).
+  for (const [key, label] of [["peak", "Cracks at the peak"], ["last_frame", "Cracks in the last frame"]]) {
+    const p = (s.crack_pattern || {})[key];
+    if (!p) continue;
+    const text = `${p.clusters.toLocaleString()} separate cracks; the longest spans ${Math.round(100 * p.largest_extent)} % of the specimen; cracks in ${Math.round(100 * p.height_coverage)} % of the height`;
+    rows.push(el("tr", { "data-key": `crack_pattern.${key}` }, el("th", { scope: "row", text: `${label} (ε ${number(p.strain, 4)})` }), el("td", { text }), el("td", { class: "unit", text: "" })));
+  }
   const warnings = (s.warnings || []).map((w) => el("li", { text: w }));
   return el("section", { class: "summary", "aria-labelledby": "summary-title" },
     el("h2", { id: "summary-title", text: "Summary" }),

@@ -70,6 +70,9 @@ def test_fill_from_preset_submit_and_view_the_finished_run(page, live):
     assert points >= 5, f"the curve has {points} segments"   # plotly merges collinear points
     summary = page.locator("#summary-table").inner_text()
     assert "Peak stress" in summary and "Spec hash" in summary
+    pattern = live.run(run_id)["summary"]["crack_pattern"]["peak"]
+    cracks = page.locator('#summary-table tr[data-key="crack_pattern.peak"]').inner_text()
+    assert f"{pattern['clusters']:,} separate cracks" in cracks
 
 
 def test_invalid_spec_shows_the_message_next_to_its_field(page, live):

@@ -5,10 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components
-
 from mesocrete import preset
+from mesocrete.cracks import crack_pattern, first_cracked_frame_before_peak
 from mesocrete.geometry.mesh import FACET_AGGREGATE
 from mesocrete.presets import PAPER_RESULTS
 from mesocrete.simulation import simulate
@@ -18,7 +16,6 @@ pytestmark = pytest.mark.slow
 
 STRENGTH_TOLERANCE = 0.10
 STRAIN_TOLERANCE = 0.15
-CRACK_THRESHOLD_MM = 5e-4  # an opening that is clearly a crack (w_max = 3e-3 mm)
 
 
 @pytest.fixture(scope="module")
@@ -81,31 +78,6 @@ def test_softening_branch_is_followed_to_the_stop_criterion(full_runs):
         assert result.summary["energy_balance_error"] < 0.02
 
 
-def _crack_clusters(mesh, crack_width):
-    """Connected groups of cracked facets (sharing an end vertex)."""
-    cracked = np.flatnonzero(crack_width > CRACK_THRESHOLD_MM)
-    if len(cracked) == 0:
-        return cracked, np.array([], int)
-    vertices = mesh.facet_vertices[cracked]
-    n_vertices = len(mesh.vertices)
-    incidence = sp.coo_matrix((np.ones(2 * len(cracked)),
-                               (np.repeat(np.arange(len(cracked)), 2), vertices.ravel())),
-                              shape=(len(cracked), n_vertices)).tocsr()
-    adjacency = incidence @ incidence.T
-    _, labels = connected_components(adjacency, directed=False)
-    return cracked, labels
-
-
-def _largest_cluster_extent(mesh, crack_width):
-    cracked, labels = _crack_clusters(mesh, crack_width)
-    if len(cracked) == 0:
-        return 0.0, 0
-    largest = np.argmax(np.bincount(labels))
-    points = mesh.facet_endpoints[cracked[labels == largest]].reshape(-1, 2)
-    extent = np.ptp(points, axis=0)
-    return float(max(extent[0] / mesh.width, extent[1] / mesh.height)), int(labels.max() + 1)
-
-
 def test_cracks_never_open_inside_aggregates(full_runs):
     for result in full_runs.values():
         inside = result.mesh.facet_kind == FACET_AGGREGATE
@@ -114,36 +86,23 @@ def test_cracks_never_open_inside_aggregates(full_runs):
             assert np.all(frame.crack_width >= 0.0)
 
 
-def _height_coverage(mesh, crack_width, bins=20):
-    """Fraction of horizontal slices of the specimen that an open crack passes through."""
-    cracked = crack_width > CRACK_THRESHOLD_MM
-    y = mesh.facet_midpoint[cracked, 1]
-    hit = np.unique(np.clip((y / mesh.height * bins).astype(int), 0, bins - 1))
-    return len(hit) / bins
-
-
 def test_cracks_start_spread_and_join_into_bands_after_the_peak(full_runs):
     result = full_runs["C2"]
     mesh = result.mesh
     peak_stress = result.summary["peak_stress_mpa"]
-    pre_peak = [f for f in result.frames if not f.is_peak
-                and f.strain < result.summary["strain_at_peak"]
-                and f.stress_mpa > 0.6 * peak_stress
-                and np.any(f.crack_width > CRACK_THRESHOLD_MM)]
-    assert pre_peak, "no cracked frame before the peak"
-    early = pre_peak[0].crack_width
-    final = result.frames[-1].crack_width
-    early_extent, early_clusters = _largest_cluster_extent(mesh, early)
-    late_extent, late_clusters = _largest_cluster_extent(mesh, final)
-    early_cover, late_cover = _height_coverage(mesh, early), _height_coverage(mesh, final)
-    print(f"before the peak: {early_clusters} crack clusters, the largest spans "
-          f"{early_extent:.2f} of the specimen, cracks in {early_cover:.0%} of the height; "
-          f"at the end: {late_clusters} clusters, largest {late_extent:.2f}, "
-          f"{late_cover:.0%} of the height")
-    assert early_clusters >= 3, "pre-peak cracks should be spread, not one crack"
-    assert early_extent < 0.3, "pre-peak cracks should be short"
-    assert late_extent > 0.5, "post-peak cracks should join into long cracks"
-    assert late_cover >= 0.8, "post-peak cracks should form a band through the specimen"
+    early_frame = first_cracked_frame_before_peak(result.frames,
+                                                  result.summary["strain_at_peak"], peak_stress)
+    assert early_frame is not None, "no cracked frame before the peak"
+    early = crack_pattern(mesh, early_frame.crack_width)
+    late = crack_pattern(mesh, result.frames[-1].crack_width)
+    print(f"before the peak: {early.clusters} crack clusters, the largest spans "
+          f"{early.largest_extent:.2f} of the specimen, cracks in {early.height_coverage:.0%} "
+          f"of the height; at the end: {late.clusters} clusters, largest "
+          f"{late.largest_extent:.2f}, {late.height_coverage:.0%} of the height")
+    assert early.clusters >= 3, "pre-peak cracks should be spread, not one crack"
+    assert early.largest_extent < 0.3, "pre-peak cracks should be short"
+    assert late.largest_extent > 0.5, "post-peak cracks should join into long cracks"
+    assert late.height_coverage >= 0.8, "post-peak cracks should form a band through the specimen"
 
 
 #: Seeds per specimen for the aspect-ratio trend. One 25 mm wide specimen holds a few
