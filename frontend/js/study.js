@@ -1,7 +1,9 @@
 // Study page (#/study/<id>): the points of a parameter study (POST /api/studies) with
 // their runs' status and results, polled until every run has ended; for a seed study the
 // mean, spread and standard error (computed by the API), and a plot of strength and strain
-// at peak per point. "Compare the finished runs" opens their curves on the Compare page.
+// at peak per point; for a convergence study each run's error against its reference over
+// its wall time, with the fastest run for each error level joined (the Pareto front).
+// "Compare the finished runs" opens their curves on the Compare page.
 
 import { api } from "./api.js";
 import { plotlyReady } from "./curve_plot.js";
@@ -68,8 +70,9 @@ export async function mount(container, { arg }) {
     const key = finishedIds.join(",");
     if (!finishedIds.length || key === drawn) return;
     drawn = key;
-    if (plotlyReady()) drawPoints(plot, study);
-    else plot.replaceChildren(el("p", { class: "error", text: "plotly.js is not available at /vendor/plotly.min.js." }));
+    if (!plotlyReady()) plot.replaceChildren(el("p", { class: "error", text: "plotly.js is not available at /vendor/plotly.min.js." }));
+    else if (study.kind === "convergence") drawConvergence(plot, study);
+    else drawPoints(plot, study);
   }
 
   await load();
@@ -141,5 +144,47 @@ function drawPoints(target, study) {
     legend: { orientation: "h", y: -0.3 },
     paper_bgcolor: "#ffffff", plot_bgcolor: "#ffffff",
   };
+  return window.Plotly.react(target, traces, layout, { displaylogo: false, responsive: true });
+}
+
+const ERROR_COLORS = { modulus_error: "#2b5d8a", strength_error: "#c05a00", peak_strain_error: "#3a8a3a", curve_error: "#7a3a8a" };
+
+// The runs no faster run beats in this error: sorted by time, each one more accurate
+// than every faster one.
+function paretoFront(points) {
+  const front = [];
+  for (const p of [...points].sort((a, b) => a.time - b.time)) {
+    if (!front.length || p.error < front[front.length - 1].error) front.push(p);
+  }
+  return front;
+}
+
+function drawConvergence(target, study) {
+  const finished = study.runs.filter((run) => run.status === "finished" && run.summary && run.errors);
+  const keys = [...new Set(finished.flatMap((run) => Object.keys(run.errors)))];
+  const traces = [];
+  for (const key of keys) {
+    // A reference's own error is 0, which a log axis cannot show: it is left out.
+    const points = finished.filter((run) => run.errors[key] > 0)
+      .map((run) => ({ time: run.summary.wall_time_s, error: 100 * run.errors[key], label: run.label }));
+    if (!points.length) continue;
+    const color = ERROR_COLORS[key] || "#555";
+    const name = key.replace("_error", "").replaceAll("_", " ");
+    traces.push({ name: `${name} error`, legendgroup: key, x: points.map((p) => p.time), y: points.map((p) => p.error),
+                  text: points.map((p) => p.label), mode: "markers", marker: { color, size: 9 },
+                  hovertemplate: "%{text}<br>%{x:.2f} s, %{y:.3g} %<extra></extra>" });
+    const front = paretoFront(points);
+    traces.push({ name: `${name}: fastest for its error`, legendgroup: key, showlegend: false,
+                  x: front.map((p) => p.time), y: front.map((p) => p.error), mode: "lines",
+                  line: { color, width: 1, shape: "hv" }, hoverinfo: "skip" });
+  }
+  const layout = {
+    margin: { l: 64, r: 24, t: 16, b: 72 },
+    xaxis: { title: { text: "Wall time of the run on its worker (s)" }, type: "log" },
+    yaxis: { title: { text: "Error against the reference (%)" }, type: "log" },
+    legend: { orientation: "h", y: -0.3 },
+    paper_bgcolor: "#ffffff", plot_bgcolor: "#ffffff",
+  };
+  target.setAttribute("aria-label", "Error against wall time of each run of the convergence study, with the Pareto front of each error");
   return window.Plotly.react(target, traces, layout, { displaylogo: false, responsive: true });
 }

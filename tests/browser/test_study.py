@@ -113,3 +113,38 @@ def test_the_form_submits_a_seed_study(page, live):
     labels = page.locator("#study-points tbody tr td:first-child").all_inner_texts()
     assert labels == [f"seed {first + i}" for i in range(3)]
     assert page.locator("h1").inner_text() == "Study: form seeds"
+
+
+def test_convergence_study_page_plots_error_against_time(page, live):
+    response = live.http.post("/api/studies", json={
+        "kind": "convergence", "spec": spec_variant(TINY_SPEC), "quick": True,
+        "name": "browser convergence"})
+    assert response.status_code == 202, response.text
+    study_id = response.json()["id"]
+    page.goto(f"/#/study/{study_id}")
+    page.wait_for_selector("#study-points tbody tr")
+    page.wait_for_function(
+        "/(\\d+) of \\1 runs finished\\./.test((document.getElementById('study-message') || {}).textContent)",
+        timeout=300_000)
+    study = live.http.get(f"/api/studies/{study_id}").json()
+    assert study["finished"] == study["count"]
+    # One marker per run with a non-zero error, per error; the references (error 0) are
+    # left out of the log axis.
+    expected = {}
+    for run in study["runs"]:
+        for key, value in run["errors"].items():
+            name = key.replace("_error", "").replace("_", " ") + " error"
+            expected[name] = expected.get(name, 0) + (value is not None and value > 0)
+    page.wait_for_function("(document.getElementById('study-plot').data || []).length > 0")
+    traces = dict(page.evaluate(
+        "document.getElementById('study-plot').data"
+        ".filter((t) => t.mode === 'markers').map((t) => [t.name, t.x.length])"))
+    assert traces == {name: n for name, n in expected.items() if n}
+    assert "strength error" in traces
+    # The front of each error is drawn through its fastest runs: errors fall along it.
+    fronts = page.evaluate(
+        "document.getElementById('study-plot').data.filter((t) => t.mode === 'lines')"
+        ".map((t) => [t.x, t.y])")
+    for times, errors in fronts:
+        assert times == sorted(times) and errors == sorted(errors, reverse=True)
+    screenshot(page, "study-convergence")
