@@ -18,7 +18,7 @@ from pathlib import Path
 
 import plotly.graph_objects as go
 
-from figure_png import screenshot
+from figure_png import save
 
 from mesocrete import preset
 from mesocrete.simulation import simulate
@@ -64,15 +64,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--studies", type=Path, help="folder with C3/, C4/, C5/ seed studies")
     parser.add_argument("--out", type=Path, default=Path("docs/figures"))
     args = parser.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
     fig = figure(args.seed, args.studies)
-    html = args.out / "aspect-ratio.html"
-    fig.write_html(html, include_plotlyjs="cdn")
-    written = [html]
-    png = args.out / "aspect-ratio.png"
-    if screenshot(fig, png):
-        written.append(png)
-    print("wrote", ", ".join(str(p) for p in written))
+    print("wrote", ", ".join(str(p) for p in save(fig, args.out, "aspect-ratio")))
 
 
 if __name__ == "__main__":

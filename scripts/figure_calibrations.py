@@ -18,7 +18,7 @@ from pathlib import Path
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
-from figure_png import screenshot
+from figure_png import save
 
 from mesocrete import preset
 from mesocrete.presets import PAPER_RESULTS
@@ -90,15 +90,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("docs/figures"))
     args = parser.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
     fig = figure(args.seed)
-    html = args.out / "calibrations.html"
-    fig.write_html(html, include_plotlyjs="cdn")
-    written = [html]
-    png = args.out / "calibrations.png"
-    if screenshot(fig, png):
-        written.append(png)
-    print("wrote", ", ".join(str(p) for p in written))
+    print("wrote", ", ".join(str(p) for p in save(fig, args.out, "calibrations")))
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
-"""A PNG of a plotly figure for the docs: a screenshot in Debian's Chromium (installed by
-scripts/ensure-chromium.sh) of the figure with plotly.js inlined. Used by the
-scripts/figure_*.py scripts."""
+"""Writing a plotly figure for the docs: NAME.html (plotly from its CDN) and NAME.png, a
+screenshot in Debian's Chromium (installed by scripts/ensure-chromium.sh) of the figure
+with plotly.js inlined. Used by the scripts/figure_*.py scripts."""
 
 from __future__ import annotations
 
@@ -31,3 +31,12 @@ def screenshot(fig: go.Figure, path: Path) -> bool:
             page.locator(".plotly-graph-div").screenshot(path=str(path))
             browser.close()
     return True
+
+
+def save(fig: go.Figure, folder: Path, name: str) -> list[Path]:
+    """Write folder/name.html and, where Chromium is installed, folder/name.png."""
+    folder.mkdir(parents=True, exist_ok=True)
+    html = folder / f"{name}.html"
+    fig.write_html(html, include_plotlyjs="cdn")
+    png = folder / f"{name}.png"
+    return [html, png] if screenshot(fig, png) else [html]
