@@ -1,7 +1,8 @@
 """Wall time of full runs of the paper specimens C1–C5 (preset specs as they are:
-2 mm cells, loading.deliver 'full'), one run each (they are long), in one process after
-warm_up() so that compilation is not counted (bench_compile reports it). `quick` skips
-C1 and C5, the two longest.
+2 mm cells, loading.deliver 'full', to 0.3 × peak or the default max strain), one run each
+(they are long), in one process after warm_up() so that compilation is not counted
+(bench_compile reports it); and C2 with the max strain raised so that it runs to
+0.3 × peak (issue #4's speed target). `quick` skips C1 and C5, the two longest.
 
     .venv/bin/python -m bench.bench_runs [--quick] [--only C3,C4]
 """
@@ -15,6 +16,8 @@ from bench.table import Row, text
 
 PRESETS = ("C1", "C2", "C3", "C4", "C5")
 QUICK_PRESETS = ("C2", "C3", "C4")
+#: Far enough for C2 to fall below the stop fraction (it does near 0.0058).
+TO_STOP_FRACTION_MAX_STRAIN = 0.01
 
 
 def rows(quick: bool = False, only: list[str] | None = None) -> list[Row]:
@@ -23,17 +26,26 @@ def rows(quick: bool = False, only: list[str] | None = None) -> list[Row]:
 
     warm_up()
     names = only or (QUICK_PRESETS if quick else PRESETS)
+    runs = [(name, f"{name} ({{cells}} cells)", preset(name)) for name in names]
+    if "C2" in names:
+        c2 = preset("C2")
+        loading = c2.loading.model_copy(update={"max_strain": TO_STOP_FRACTION_MAX_STRAIN})
+        runs.append(("C2", f"C2 to {c2.loading.stop_stress_fraction:g} × peak ({{cells}} cells, "
+                           f"max strain {TO_STOP_FRACTION_MAX_STRAIN:g})",
+                     c2.model_copy(update={"loading": loading})))
     out, baseline = [], None
-    for name in names:
-        summary = simulate(preset(name)).summary
+    for name, label, spec in runs:
+        summary = simulate(spec).summary
         wall = summary["wall_time_s"]
         if name == "C3":
             baseline = wall
         out.append(Row(
-            "full run", f"{name} ({summary['n_cells']} cells)", wall, "s", None,
+            "full run", label.format(cells=summary["n_cells"]), wall, "s", None,
             f"{summary['steps']} steps, {summary['n_increments']} increments, "
             f"{summary['spring_updates_per_s'] / 1e6:.1f} M updates/s, peak "
             f"{summary['peak_stress_mpa']:.2f} MPa at {summary['strain_at_peak']:.5f}, "
+            f"ends at {summary['final_stress_mpa'] / summary['peak_stress_mpa']:.2f} × peak "
+            f"at {summary['final_strain']:.4f}, "
             f"energy error {summary['energy_balance_error']:.1e}, mesh "
             f"{summary['mesh_time_s']:.2f} s"))
     if baseline is not None:

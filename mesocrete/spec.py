@@ -152,16 +152,19 @@ class Materials(_Model):
         description="δ_cmax = factor·(h1+h2): compressive yield of a normal spring (-), "
                     "paper §3.1: 0.002.")
     cohesion_factor: float = Field(
-        2.0, gt=0, le=20,
-        description="Shear cohesion c = factor·f_t of an uncracked spring (-).")
+        1.5, gt=0, le=20,
+        description="Shear cohesion c = factor·f_t of an uncracked spring (-); "
+                    "calibrated once on C2 with shear_slip_max_mm (docs/CALIBRATION.md).")
     friction_angle_deg: float = Field(
         20.0, ge=0, lt=89,
         description="Mohr–Coulomb friction angle φ of mortar and interface springs (deg): "
                     "shear capacity = c·b·t + tan φ·(normal compression).")
     shear_slip_max_mm: float = Field(
-        0.02, gt=0, le=10.0,
+        0.3, gt=0, le=10.0,
         description="Plastic shear slip at which the cohesion of a mortar or interface "
-                    "spring is exhausted (mm); the cohesion decays linearly with slip.")
+                    "spring is exhausted (mm); the cohesion decays linearly with slip. "
+                    "The slow loss (0.3 mm) makes the sliding before the peak bend the "
+                    "curve as in the paper (docs/CALIBRATION.md).")
     residual_friction_angle_deg: float = Field(
         10.0, ge=0, lt=89,
         description="Friction angle kept by a cracked spring (deg).")
@@ -199,11 +202,11 @@ class Loading(_Model):
         description="Post-peak: stop when the stress falls below this fraction of the "
                     "peak (-).")
     max_strain: float = Field(
-        0.003, gt=0, le=0.2,
-        description="Stop at this axial strain in any case (-). About twice the strain at "
-                    "peak: far enough to show the softening branch and the residual "
-                    "(frictional) plateau, which can stay above stop_stress_fraction and "
-                    "costs much relaxation to follow further.")
+        0.006, gt=0, le=0.2,
+        description="Stop at this axial strain in any case (-). About three times the "
+                    "strain at peak: C2 falls below 0.3 × peak near 0.0058 and its cracks "
+                    "have joined into bands; the last part of the softening branch costs "
+                    "the most relaxation to follow.")
     n_frames: int = Field(
         20, ge=0, le=500,
         description="Frames (crack width per facet, displacement per body) recorded at "

@@ -1,6 +1,6 @@
 """The aspect-ratio figure of README "Against the paper" (paper §5.2): the full
 stress-strain curves of C3, C4 and C5 (H/D = 2, 3, 8) at one seed, and, from seed studies
-(`mesocrete study seeds --preset C3 --seeds 48 --out DIR/C3`, the same for C4 and C5), the
+(`mesocrete study seeds --preset C3 --seeds 16 --out DIR/C3`, the same for C4 and C5), the
 mean strength and strain at peak over the seeds with their standard errors.
 
     .venv/bin/python scripts/figure_aspect_ratio.py [--seed 0] [--studies DIR] [--out docs/figures]

@@ -1,13 +1,13 @@
 """The calibration figure of docs/CALIBRATION.md: C1 and C2 stress-strain curves with the
-default constants and with the ductile-shear calibration (cohesion 1.5 f_t lost over
-0.3 mm of slip), against the paper's peaks and the issue's target box (±10 % in
+default shear constants (cohesion 1.5 f_t lost over 0.3 mm of slip) and with the former
+ones (2 f_t over 0.02 mm), against the paper's peaks and the issue's target box (±10 % in
 strength, ±15 % in strain at peak).
 
     .venv/bin/python scripts/figure_calibrations.py [--seed 0] [--out docs/figures]
 
 Writes calibrations.html (plotly from its CDN) and, where Debian's Chromium is installed,
-calibrations.png. Full runs to 0.3 × peak or the default max strain 0.003: about 5 minutes
-on the 2-core machine (C1 takes most of it).
+calibrations.png. Full runs to 0.3 × peak or the default max strain: about 8 minutes on
+the 2-core machine (C1 takes most of it).
 """
 
 from __future__ import annotations
@@ -27,9 +27,9 @@ from mesocrete.spec import SpecimenSpec
 
 #: name → (materials fields changed from the defaults, colour)
 CALIBRATIONS = {
-    "defaults (cohesion 2 f_t over 0.02 mm of slip)": ({}, "#2b5d8a"),
-    "ductile shear (cohesion 1.5 f_t over 0.3 mm of slip)": (
-        {"cohesion_factor": 1.5, "shear_slip_max_mm": 0.3}, "#c05a00"),
+    "defaults (cohesion 1.5 f_t lost over 0.3 mm of slip)": ({}, "#c05a00"),
+    "former defaults (cohesion 2 f_t lost over 0.02 mm of slip)": (
+        {"cohesion_factor": 2.0, "shear_slip_max_mm": 0.02}, "#2b5d8a"),
 }
 SPECIMENS = ("C2", "C1")
 STRENGTH_TOLERANCE, STRAIN_TOLERANCE = 0.10, 0.15

@@ -5,7 +5,7 @@ to a copy of the `mesocrete` package in a temporary folder and run there in a fr
 interpreter, with its own numba cache; the working tree is never touched.
 
     .venv/bin/python scripts/probe_peak_strain.py [--preset C2] [--seed 0] [VARIANT ...]
-        [--materials JSON] [--full] [--census]
+        [--materials JSON] [--full [--max-strain E]] [--census]
 
 Variants (all by default):
   paper           the model as it is (paper eq. 1 and Fig. 10 as issue #4 reads them)
@@ -82,10 +82,12 @@ from mesocrete import preset
 from mesocrete.cracks import crack_pattern, first_cracked_frame_before_peak
 from mesocrete.simulation import simulate
 from mesocrete.spec import SpecimenSpec
-specimen, seed, mode, materials, full = sys.argv[1:6]
+specimen, seed, mode, materials, full, max_strain = sys.argv[1:7]
 data = preset(specimen).model_dump(mode="json")
 data["geometry"]["seed"] = int(seed)
 data["materials"].update(json.loads(materials))
+if max_strain != "-":
+    data["loading"]["max_strain"] = float(max_strain)
 if full != "full":
     data["loading"]["deliver"] = "peak"
     data["loading"]["n_frames"] = 12
@@ -136,14 +138,16 @@ def patched_copy(variant: str, folder: Path) -> Path:
 
 
 def probe(variant: str, specimen: str, seed: int, census: bool = False,
-          materials: dict | None = None, full: bool = False) -> dict:
+          materials: dict | None = None, full: bool = False,
+          max_strain: float | None = None) -> dict:
     with tempfile.TemporaryDirectory(prefix="mesocrete-probe-") as folder:
         root = patched_copy(variant, Path(folder))
         environment = {**os.environ, "PYTHONPATH": str(root),
                        "NUMBA_CACHE_DIR": str(Path(folder) / "numba-cache")}
         done = subprocess.run([sys.executable, "-c", _RUN, specimen, str(seed),
                                "census" if census else "-", json.dumps(materials or {}),
-                               "full" if full else "peak"],
+                               "full" if full else "peak",
+                               "-" if max_strain is None else repr(max_strain)],
                               env=environment, cwd=root, capture_output=True, text=True)
         if done.returncode != 0:
             raise SystemExit(f"{variant} failed:\n{done.stderr}")
@@ -170,13 +174,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--full", action="store_true",
                         help="run through the softening branch (the preset's loading) and "
                              "report where it stopped and the crack patterns")
+    parser.add_argument("--max-strain", type=float, metavar="E",
+                        help="with --full: loading.max_strain (default: the preset's)")
     args = parser.parse_args(argv)
     unknown = sorted(set(args.variants) - set(PATCHES))
     if unknown:
         parser.error(f"unknown variant(s) {', '.join(unknown)}; choose from {', '.join(PATCHES)}")
     for variant in args.variants or list(PATCHES):
         print(json.dumps(probe(variant, args.preset, args.seed, args.census, args.materials,
-                               args.full)), flush=True)
+                               args.full, args.max_strain)), flush=True)
 
 
 if __name__ == "__main__":

@@ -23,7 +23,9 @@ Cases (name: what is hard about it):
   slender-C5-modulus / -peak   the 25 × 200 mm prism of paper §5.2 (H/D = 8);
   brittle-mortar (-full)       crack_width_max ten times smaller than the paper's: the
                                tension envelope drops to zero at the peak (w_max < δ_t),
-                               the softening branch snaps back ('peak'; 'full' is slow);
+                               and the shear cohesion lost over 0.02 mm of slip (not the
+                               default 0.3 mm), so the softening branch snaps back
+                               ('peak'; 'full' is slow);
   unstable-time-step           solver.time_step_safety 1.5: refused with SolverError;
   time-step-at-limit           solver.time_step_safety 1.0 (the bound itself): stable;
   stiff-plates                 plates.elastic_modulus_mpa 1e7 (50× steel);
@@ -56,6 +58,9 @@ from ..spec import MAX_CELLS, SpecimenSpec
 
 #: A solved case must close its energy balance to this (|W − ΣE| / W, -).
 ENERGY_TOLERANCE = 0.01
+#: A mortar brittle in tension (w_max below the peak opening δ_t) and in shear (cohesion
+#: gone after 0.02 mm of slip): the case whose softening branch snaps back.
+BRITTLE_MATERIALS = {"crack_width_max_mm": 3e-4, "shear_slip_max_mm": 0.02}
 
 #: The small specimen most cases start from: 25 × 50 mm (paper C3), 2.5 mm cells (about
 #: 200 cells), two small aggregate classes, loaded to just past the peak.
@@ -294,12 +299,14 @@ CASES: tuple[HardCase, ...] = (
              _c5("modulus", 2.0)),
     HardCase("slender-C5-peak", "C5 25 × 200 mm, 3 mm cells, peak", "solved",
              _c5("peak", 3.0)),
-    HardCase("brittle-mortar", "crack_width_max 0.0003 mm (paper: 0.003): snap-back, peak",
+    HardCase("brittle-mortar", "crack_width_max 0.0003 mm (paper: 0.003), cohesion lost "
+             "over 0.02 mm of slip: snap-back, peak",
              "solved", lambda: simulate_case("brittle-mortar", base_spec(
-                 materials={"crack_width_max_mm": 3e-4}))),
-    HardCase("brittle-mortar-full", "crack_width_max 0.0003 mm, full softening branch",
+                 materials=BRITTLE_MATERIALS))),
+    HardCase("brittle-mortar-full", "crack_width_max 0.0003 mm, cohesion lost over 0.02 mm, "
+             "full softening branch",
              "solved", lambda: simulate_case("brittle-mortar-full", base_spec(
-                 materials={"crack_width_max_mm": 3e-4}, loading={"deliver": "full"})),
+                 materials=BRITTLE_MATERIALS, loading={"deliver": "full"})),
              slow=True),
     HardCase("unstable-time-step", "solver.time_step_safety 1.5 (above the stable limit)",
              "stopped", lambda: simulate_case("unstable-time-step", base_spec(

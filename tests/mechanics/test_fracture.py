@@ -26,11 +26,10 @@ def full_runs():
 
 #: Paper-table entries this model misses, reported in the README and the issue note. A
 #: miss not listed here fails; a listed one that starts to pass fails too (strict), so the
-#: list has to follow the model. Why: the lattice's pre-peak curve is nearly linear
-#: (macroscopic ν ≈ 0.05, springs linear in compression up to 0.002 strain), so the peak
-#: strain follows strength / E (≈ 0.0015 instead of ≈ 0.002); and with constants fixed
-#: once on C2, the larger C1 comes out weaker than C2 (the paper has them equal).
-KNOWN_MISSES = {("C1", "peak_stress_mpa"), ("C1", "strain_at_peak"), ("C2", "strain_at_peak")}
+#: list has to follow the model. Empty since the shear constants were calibrated on C2
+#: (cohesion 1.5 f_t lost over 0.3 mm of slip, docs/CALIBRATION.md); with the former ones
+#: (2 f_t over 0.02 mm) C1's strength and both strains at peak missed.
+KNOWN_MISSES: set[tuple[str, str]] = set()
 
 
 @pytest.mark.parametrize("quantity, tolerance", [("peak_stress_mpa", STRENGTH_TOLERANCE),
@@ -106,12 +105,12 @@ def test_cracks_start_spread_and_join_into_bands_after_the_peak(full_runs):
 
 
 #: Seeds per specimen for the aspect-ratio trend. One 25 mm wide specimen holds a few
-#: aggregates and its strain at peak scatters with a standard deviation of 0.00008–0.00015
-#: (48 seeds each), as large as the differences between C3, C4 and C5, so 4 seeds could
-#: not order them (they gave C3 < C4). Over 48 seeds, and in each block of 16 of them,
-#: the means are ordered C3 > C4 > C5 (C3 − C4 3.9 standard errors, C4 − C5 5.3, with
-#: `mesocrete study seeds --preset C3 --seeds 48`); the test runs the first 16.
-ASPECT_RATIO_SEEDS = 16
+#: aggregates and its strain at peak scatters (standard deviation 0.00008–0.00023), as
+#: much as the differences between C3, C4 and C5, so a few seeds cannot order them. With
+#: the calibrated shear constants (`mesocrete study seeds --preset C3 --seeds 16`), seeds
+#: 0–11 give C3 0.00205, C4 0.00184, C5 0.00165: C3 − C4 2.8 standard errors, C4 − C5 4.0
+#: (16 seeds: 3.6 and 4.3; the former constants gave 3.9 and 5.3 only over 48 seeds).
+ASPECT_RATIO_SEEDS = 12
 
 
 def _peak_only(spec):

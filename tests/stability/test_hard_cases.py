@@ -14,7 +14,8 @@ from mesocrete.mechanics.network import build_network
 from mesocrete.mechanics.solver import SolverError, solve
 from mesocrete.spec import MAX_CELLS
 from mesocrete.studies import stability
-from mesocrete.studies.stability import CASES, ENERGY_TOLERANCE, base_spec, run_case
+from mesocrete.studies.stability import (BRITTLE_MATERIALS, CASES, ENERGY_TOLERANCE, base_spec,
+                                         run_case)
 
 FAST = [c.name for c in CASES if not c.slow]
 SLOW = [c.name for c in CASES if c.slow]
@@ -113,7 +114,7 @@ def test_slender_c5(outcomes):
 def test_brittle_mortar_snaps_back_and_stays_bounded(outcomes):
     outcome = outcomes("brittle-mortar")
     # tension envelope drops to zero at the peak (w_max < δ_t): the spec makes it so
-    spec = base_spec(materials={"crack_width_max_mm": 3e-4})
+    spec = base_spec(materials=BRITTLE_MATERIALS)
     cracking = spec.materials.mortar.tensile_strength_mpa * 2 * spec.geometry.cell_size_mm \
         / spec.materials.mortar.elastic_modulus_mpa
     assert spec.materials.crack_width_max_mm < cracking
