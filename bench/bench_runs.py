@@ -26,21 +26,22 @@ def rows(quick: bool = False, only: list[str] | None = None) -> list[Row]:
 
     warm_up()
     names = only or (QUICK_PRESETS if quick else PRESETS)
-    runs = [(name, f"{name} ({{cells}} cells)", preset(name)) for name in names]
+    # (preset, case title, spec, what the case changes)
+    runs = [(name, name, preset(name), "") for name in names]
     if "C2" in names:
         c2 = preset("C2")
         loading = c2.loading.model_copy(update={"max_strain": TO_STOP_FRACTION_MAX_STRAIN})
-        runs.append(("C2", f"C2 to {c2.loading.stop_stress_fraction:g} × peak ({{cells}} cells, "
-                           f"max strain {TO_STOP_FRACTION_MAX_STRAIN:g})",
-                     c2.model_copy(update={"loading": loading})))
+        runs.append(("C2", f"C2 to {c2.loading.stop_stress_fraction:g} × peak",
+                     c2.model_copy(update={"loading": loading}),
+                     f", max strain {TO_STOP_FRACTION_MAX_STRAIN:g}"))
     out, baseline = [], None
-    for name, label, spec in runs:
+    for name, title, spec, change in runs:
         summary = simulate(spec).summary
         wall = summary["wall_time_s"]
         if name == "C3":
             baseline = wall
         out.append(Row(
-            "full run", label.format(cells=summary["n_cells"]), wall, "s", None,
+            "full run", f"{title} ({summary['n_cells']} cells{change})", wall, "s", None,
             f"{summary['steps']} steps, {summary['n_increments']} increments, "
             f"{summary['spring_updates_per_s'] / 1e6:.1f} M updates/s, peak "
             f"{summary['peak_stress_mpa']:.2f} MPa at {summary['strain_at_peak']:.5f}, "

@@ -14,6 +14,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
 from .geometry.mesh import Mesh
+from .mechanics.result import peak_frame
 
 #: An opening that is clearly a crack (mm): a sixth of the paper's w_max = 0.003 mm.
 CRACK_THRESHOLD_MM = 5e-4
@@ -76,8 +77,7 @@ def first_cracked_frame_before_peak(frames, strain_at_peak: float, peak_stress: 
 
 def summary_patterns(mesh: Mesh, frames) -> dict[str, dict | None]:
     """The crack patterns of the peak frame and of the last frame, for a run's summary."""
-    peak = next((frame for frame in frames if frame.is_peak), None)
     last = frames[-1] if frames else None
     return {name: None if frame is None else
             {"strain": float(frame.strain), **crack_pattern(mesh, frame.crack_width).as_dict()}
-            for name, frame in (("peak", peak), ("last_frame", last))}
+            for name, frame in (("peak", peak_frame(frames)), ("last_frame", last))}

@@ -21,6 +21,7 @@ from figure_png import save
 
 from mesocrete import preset
 from mesocrete.io.report import crack_figure, mesh_figure
+from mesocrete.mechanics.result import peak_frame
 from mesocrete.presets import PAPER_RESULTS
 from mesocrete.simulation import simulate
 
@@ -28,7 +29,7 @@ from mesocrete.simulation import simulate
 def figure(name: str, seed: int) -> go.Figure:
     result = simulate(preset(name, seed=seed))
     s, curve, mesh = result.summary, result.curve, result.mesh
-    peak = next(f for f in result.frames if f.is_peak)
+    peak = peak_frame(result.frames)
     last = result.frames[-1]
     fig = make_subplots(
         rows=1, cols=4, column_widths=[0.18, 0.18, 0.18, 0.46], horizontal_spacing=0.04,

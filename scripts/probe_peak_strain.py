@@ -101,7 +101,7 @@ if full == "full":
         "final_strain": round(s["final_strain"], 5),
         "final_over_peak": round(s["final_stress_mpa"] / s["peak_stress_mpa"], 3),
         "cracks_before_peak": early and crack_pattern(result.mesh, early.crack_width).as_dict(),
-        "cracks_at_end": crack_pattern(result.mesh, result.frames[-1].crack_width).as_dict(),
+        "cracks_at_end": s["crack_pattern"]["last_frame"],
         "wall_time_s": round(s["wall_time_s"], 1)}
 census = []
 for frame in result.frames:

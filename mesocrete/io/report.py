@@ -14,7 +14,7 @@ import plotly.graph_objects as go
 from plotly.io import to_html
 
 from ..geometry.mesh import PHASE_AGGREGATE
-from ..mechanics.result import Frame, SimulationResult
+from ..mechanics.result import Frame, SimulationResult, peak_frame
 
 #: Cracks narrower than this are not drawn (mm); the colour scale runs up to w_max.
 CRACK_DRAW_THRESHOLD_MM = 1e-4
@@ -121,7 +121,7 @@ def _summary_table(summary: dict) -> str:
 def render_report(result: SimulationResult) -> str:
     """The whole report as one HTML string."""
     figures = [mesh_figure(result), curve_figure(result)]
-    peak = next((f for f in result.frames if f.is_peak), None)
+    peak = peak_frame(result.frames)
     if peak is not None:
         figures.append(crack_figure(result, peak, "Cracks at the peak"))
     if result.frames:

@@ -40,6 +40,11 @@ class Frame:
     is_peak: bool = False
 
 
+def peak_frame(frames: list[Frame]) -> Frame | None:
+    """The frame recorded at the peak of the curve (None if frames were not recorded)."""
+    return next((frame for frame in frames if frame.is_peak), None)
+
+
 @dataclass
 class SimulationResult:
     spec: SpecimenSpec

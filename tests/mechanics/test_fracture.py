@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from mesocrete import preset
 from mesocrete.cracks import crack_pattern, first_cracked_frame_before_peak
 from mesocrete.geometry.mesh import FACET_AGGREGATE
