@@ -223,8 +223,9 @@ class Solver(_Model):
         description="Local non-viscous damping coefficient α (Cundall) (-).")
     tolerance: float = Field(
         1e-4, gt=0, le=0.1,
-        description="Relaxation criterion: out-of-balance force norm / reaction force "
-                    "norm (-), paper §4 step 7.")
+        description="Relaxation criterion: out-of-balance force norm / plate reaction "
+                    "(-), paper §4 step 7; after the peak relative to the peak reaction, so "
+                    "that every curve point has the same absolute accuracy.")
     max_iterations: int = Field(
         20000, ge=10, le=10_000_000,
         description="Most relaxation steps in one load increment.")

@@ -189,7 +189,7 @@ def _serial_sum(values, free):
 
 
 @njit(cache=True)
-def relax(max_steps, ramp_steps, plate_step, top, tolerance, check_every,
+def relax(max_steps, ramp_steps, plate_step, top, tolerance, reaction_floor, check_every,
           energy_limit_factor,
           # network
           body_a, body_b, lever_a, lever_b, normal, kn, ks, law, tensile_force,
@@ -200,10 +200,11 @@ def relax(max_steps, ramp_steps, plate_step, top, tolerance, check_every,
           force_n, force_s, delta_n, delta_s, edge_force, spring_work,
           residual_sq, damping_work, kinetic, external_work, active):
     """Move the top plate down by plate_step per step for ramp_steps steps, then hold it
-    and relax until the out-of-balance norm ≤ tolerance · |plate reaction|.
+    and relax until the out-of-balance norm ≤ tolerance · max(|plate reaction|,
+    reaction_floor) (the solver passes the peak reaction reached so far as the floor).
 
     skip_balanced (paper §4 step 7): at every check, a free body whose own out-of-balance
-    force is below tolerance·|reaction|/(3·sqrt(n_free)) — so that all resting bodies
+    force is below tolerance·scale/(3·sqrt(n_free)), scale the criterion's reaction, — so that all resting bodies
     together stay within a third of the criterion — and that moves slowly is put at rest:
     it is not integrated and its edges to other resting bodies are not recomputed, until a
     later check finds it out of balance again. Its last kinetic energy is booked as
@@ -245,7 +246,7 @@ def relax(max_steps, ramp_steps, plate_step, top, tolerance, check_every,
                 return steps, STATUS_NOT_FINITE, ratio
             if energy > energy_limit_factor * external_work[0] + 1e-300 and steps > 2 * check_every:
                 return steps, STATUS_ENERGY_GROWTH, ratio
-            scale = abs(body_force[top, 1])
+            scale = max(abs(body_force[top, 1]), reaction_floor)
             ratio = residual / scale if scale > 0.0 else residual
             if steps >= ramp_steps and ratio <= tolerance:
                 status = STATUS_CONVERGED

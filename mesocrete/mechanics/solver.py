@@ -127,16 +127,21 @@ def solver_threads(network: Network, available: int) -> int:
 
 def relax(network: Network, state: SolverState, timestep: TimeStep, *, max_steps: int,
           ramp_steps: int = 0, plate_step: float = 0.0, tolerance: float,
-          check_every: int, damping: float, skip_balanced: bool = False,
+          reaction_floor: float = 0.0, check_every: int, damping: float,
+          skip_balanced: bool = False,
           energy_limit_factor: float = ENERGY_LIMIT_FACTOR) -> tuple[int, int, float]:
-    """One call of the relaxation kernel; returns (steps, status, residual ratio)."""
+    """One call of the relaxation kernel; returns (steps, status, residual ratio).
+
+    Converged: out-of-balance norm ≤ tolerance · max(|plate reaction|, reaction_floor).
+    """
     n = network
     s = state
     threads = numba.get_num_threads()
     numba.set_num_threads(solver_threads(network, threads))
     try:
         return kernels.relax(
-            max_steps, ramp_steps, plate_step, n.top_plate, tolerance, check_every,
+            max_steps, ramp_steps, plate_step, n.top_plate, tolerance, reaction_floor,
+            check_every,
             energy_limit_factor,
             n.body_a, n.body_b, n.lever_a, n.lever_b, n.normal, n.kn, n.ks, n.law,
             n.tensile_force, n.yield_deformation, n.cohesion, n.tan_friction, n.tan_residual,
@@ -271,11 +276,16 @@ def solve(mesh: Mesh, network: Network, spec: SpecimenSpec, *,
         step_displacement = increment * height
         ramp_steps = max(1, math.ceil(step_displacement / plate_step_max))
         plate_step = step_displacement / ramp_steps
+        # The criterion is relative to the peak reaction reached so far, not the present
+        # one: every point of the curve then settles to the same absolute stress error
+        # (tolerance × peak). Relative to the present reaction it tightened 2.4× down the
+        # softening branch, where the softened specimen relaxes slowest (C1: up to 5 000
+        # steps per increment; with the floor 30 % fewer steps in all, same peak).
         steps, status, ratio = relax(
             network, state, timestep, max_steps=ramp_steps + solver.max_iterations,
             ramp_steps=ramp_steps, plate_step=plate_step, tolerance=solver.tolerance,
-            check_every=solver.check_every, damping=solver.damping,
-            skip_balanced=solver.skip_balanced)
+            reaction_floor=peak_stress * area, check_every=solver.check_every,
+            damping=solver.damping, skip_balanced=solver.skip_balanced)
         total_steps += steps
         check_status(status, total_steps, timestep)
         if status == kernels.STATUS_MAX_ITERATIONS:
