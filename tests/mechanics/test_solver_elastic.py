@@ -43,6 +43,35 @@ def test_matches_sparse_direct_solution(which, request):
     assert field_error < 1e-3
 
 
+def test_reaction_floor_sets_the_criterion_scale(mortar_network):
+    """After the peak the solver passes the peak reaction as the floor of the criterion's
+    scale: relaxation stops once the out-of-balance norm is below tolerance × the floor,
+    sooner than with the (smaller) present reaction."""
+    spec, mesh, network = mortar_network
+    plate_displacement = STRAIN * mesh.height
+    _, exact_reaction, _ = exact_elastic(network, plate_displacement)
+    timestep = stable_time_step(network, spec)
+    tolerance, ramp_steps = 1e-6, 200
+    outcomes = {}
+    for floor in (0.0, 10.0 * abs(exact_reaction)):
+        state = SolverState.zeros(network)
+        steps, status, ratio = relax(
+            network, state, timestep, max_steps=ramp_steps + 200_000, ramp_steps=ramp_steps,
+            plate_step=plate_displacement / ramp_steps, tolerance=tolerance,
+            reaction_floor=floor, check_every=20, damping=spec.solver.damping)
+        assert status == kernels.STATUS_CONVERGED
+        residual = float(np.sqrt(np.sum(state.residual_sq[network.free])))
+        scale = max(abs(state.body_force[network.top_plate, 1]), floor)
+        assert ratio == pytest.approx(residual / scale, rel=1e-12)
+        assert ratio <= tolerance
+        outcomes[floor] = (steps, residual)
+    (steps_plain, residual_plain), (steps_floor, residual_floor) = outcomes.values()
+    assert steps_floor < steps_plain
+    # Stopped on the floor's scale: looser than the present reaction's, within the floor's.
+    assert tolerance * abs(exact_reaction) < residual_floor <= tolerance * 10 * abs(exact_reaction)
+    assert residual_plain <= tolerance * abs(exact_reaction) * (1 + 1e-3)
+
+
 def test_energy_balance_over_a_loading_run(aggregate_network):
     spec, mesh, network = aggregate_network
     state, _ = relax_to(network, spec, STRAIN * mesh.height, tolerance=1e-6, ramp_steps=500)
