@@ -204,10 +204,10 @@ def relax(max_steps, ramp_steps, plate_step, top, tolerance, reaction_floor, che
     reaction_floor) (the solver passes the peak reaction reached so far as the floor).
 
     skip_balanced (paper §4 step 7): at every check, a free body whose own out-of-balance
-    force is below tolerance·scale/(3·sqrt(n_free)), scale the criterion's reaction, — so that all resting bodies
-    together stay within a third of the criterion — and that moves slowly is put at rest:
-    it is not integrated and its edges to other resting bodies are not recomputed, until a
-    later check finds it out of balance again. Its last kinetic energy is booked as
+    force is below tolerance·scale/(3·sqrt(n_free)), scale being the criterion's reaction
+    (so that all resting bodies together stay within a third of the criterion), is put at
+    rest: it is not integrated and its edges to other resting bodies are not recomputed,
+    until a later check finds it out of balance again. Its last kinetic energy is booked as
     damping. active (n_bodies,) uint8: 1 = integrated/recomputed.
 
     external_work: 1-element array, accumulated. Returns (steps, status, residual ratio).
