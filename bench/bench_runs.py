@@ -29,7 +29,7 @@ def rows(quick: bool = False, only: list[str] | None = None) -> list[Row]:
     # (preset, case title, spec, what the case changes)
     runs = [(name, name, preset(name), "") for name in names]
     if "C2" in names:
-        c2 = preset("C2")
+        c2 = next(spec for name, _, spec, _ in runs if name == "C2")
         loading = c2.loading.model_copy(update={"max_strain": TO_STOP_FRACTION_MAX_STRAIN})
         runs.append(("C2", f"C2 to {c2.loading.stop_stress_fraction:g} × peak",
                      c2.model_copy(update={"loading": loading}),

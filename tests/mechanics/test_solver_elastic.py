@@ -14,16 +14,18 @@ from .conftest import exact_elastic
 STRAIN = 1e-4  # far below cracking (f_t/E ≈ 1.6e-4 for the springs, stress ≈ 2 MPa)
 
 
-def relax_to(network, spec, plate_displacement, tolerance=1e-9, ramp_steps=200):
+def relax_to(network, spec, plate_displacement, tolerance=1e-9, ramp_steps=200,
+             reaction_floor=0.0):
+    """Relax from rest to convergence; returns (state, steps, residual ratio)."""
     timestep = stable_time_step(network, spec)
     state = SolverState.zeros(network)
     steps, status, ratio = relax(
         network, state, timestep, max_steps=ramp_steps + 200_000, ramp_steps=ramp_steps,
-        plate_step=plate_displacement / ramp_steps, tolerance=tolerance, check_every=20,
-        damping=spec.solver.damping)
+        plate_step=plate_displacement / ramp_steps, tolerance=tolerance,
+        reaction_floor=reaction_floor, check_every=20, damping=spec.solver.damping)
     check_status(status, steps, timestep)
     assert status == kernels.STATUS_CONVERGED, f"not converged after {steps} steps ({ratio:.2e})"
-    return state, steps
+    return state, steps, ratio
 
 
 @pytest.mark.parametrize("which", ["mortar_network", "aggregate_network"])
@@ -31,7 +33,7 @@ def test_matches_sparse_direct_solution(which, request):
     spec, mesh, network = request.getfixturevalue(which)
     plate_displacement = STRAIN * mesh.height
     exact, exact_reaction, _ = exact_elastic(network, plate_displacement)
-    state, steps = relax_to(network, spec, plate_displacement)
+    state, steps, _ = relax_to(network, spec, plate_displacement)
     reaction = state.body_force[network.top_plate, 1]
     free = free_dofs(network)
     field = state.displacement.reshape(-1)[free]
@@ -50,16 +52,11 @@ def test_reaction_floor_sets_the_criterion_scale(mortar_network):
     spec, mesh, network = mortar_network
     plate_displacement = STRAIN * mesh.height
     _, exact_reaction, _ = exact_elastic(network, plate_displacement)
-    timestep = stable_time_step(network, spec)
-    tolerance, ramp_steps = 1e-6, 200
+    tolerance = 1e-6
     outcomes = {}
     for floor in (0.0, 10.0 * abs(exact_reaction)):
-        state = SolverState.zeros(network)
-        steps, status, ratio = relax(
-            network, state, timestep, max_steps=ramp_steps + 200_000, ramp_steps=ramp_steps,
-            plate_step=plate_displacement / ramp_steps, tolerance=tolerance,
-            reaction_floor=floor, check_every=20, damping=spec.solver.damping)
-        assert status == kernels.STATUS_CONVERGED
+        state, steps, ratio = relax_to(network, spec, plate_displacement, tolerance=tolerance,
+                                       reaction_floor=floor)
         residual = float(np.sqrt(np.sum(state.residual_sq[network.free])))
         scale = max(abs(state.body_force[network.top_plate, 1]), floor)
         assert ratio == pytest.approx(residual / scale, rel=1e-12)
@@ -74,7 +71,7 @@ def test_reaction_floor_sets_the_criterion_scale(mortar_network):
 
 def test_energy_balance_over_a_loading_run(aggregate_network):
     spec, mesh, network = aggregate_network
-    state, _ = relax_to(network, spec, STRAIN * mesh.height, tolerance=1e-6, ramp_steps=500)
+    state, _, _ = relax_to(network, spec, STRAIN * mesh.height, tolerance=1e-6, ramp_steps=500)
     energy = state.energies()
     accounted = (energy["elastic_energy"] + energy["damping_energy"]
                  + energy["kinetic_energy"] + energy["dissipated_energy"])
