@@ -20,43 +20,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .laws import (
-    LAW_CONTACT_BONDED,
-    LAW_CONTACT_FRICTION,
-    LAW_ELASTIC,
-    contact_normal,
-    friction_shear,
-    mohr_coulomb_shear,
-    softening_normal,
-    tension_envelope,
-)
+from .laws import spring_law
 
 STATUS_CONVERGED, STATUS_MAX_ITERATIONS, STATUS_NOT_FINITE, STATUS_ENERGY_GROWTH = 0, 1, 2, 3
-
-
-@njit(cache=True, inline="always")
-def _point_force(dn, ds, kind, kn, ks, tensile_force, yield_deformation, cohesion,
-                 tan_friction, tan_residual, crack_width_max, slip_max, opening, plastic_n,
-                 plastic_s, failed, p):
-    """Law dispatch for integration point p; updates its history in place."""
-    if kind == LAW_ELASTIC:
-        return kn * dn, ks * ds
-    if kind == LAW_CONTACT_BONDED:
-        return contact_normal(dn, kn), ks * ds
-    if kind == LAW_CONTACT_FRICTION:
-        fn = contact_normal(dn, kn)
-        fs, plastic_s[p] = friction_shear(ds, ks, fn, tan_friction, plastic_s[p])
-        return fn, fs
-    fn, opening[p], plastic_n[p], failed[p] = softening_normal(
-        dn, kn, tensile_force, yield_deformation, crack_width_max, opening[p],
-        plastic_n[p], failed[p])
-    ratio = 1.0
-    if opening[p] * kn > tensile_force:
-        ratio = tension_envelope(opening[p], kn, tensile_force, crack_width_max) / tensile_force
-    fs, plastic_s[p], failed[p] = mohr_coulomb_shear(
-        ds, ks, fn, cohesion, tan_friction, tan_residual, ratio, slip_max, plastic_s[p],
-        failed[p])
-    return fn, fs
 
 
 @njit(parallel=True, cache=True)
@@ -97,10 +63,10 @@ def spring_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks
             dn = dx * nx + dy * ny
             ds = -dx * ny + dy * nx  # tangent t = (−ny, nx)
             offset_before = plastic_n[p]
-            fn, fs = _point_force(dn, ds, kind, kn[e], ks[e], tensile_force[e],
-                                  yield_deformation[e], cohesion[e], tan_friction[e],
-                                  tan_residual[e], crack_width_max, slip_max, opening,
-                                  plastic_n, plastic_s, failed, p)
+            fn, fs, opening[p], plastic_n[p], plastic_s[p], failed[p] = spring_law(
+                dn, ds, kind, kn[e], ks[e], tensile_force[e], yield_deformation[e],
+                cohesion[e], tan_friction[e], tan_residual[e], crack_width_max, slip_max,
+                opening[p], plastic_n[p], plastic_s[p], failed[p])
             # Trapezoidal work, split where the normal force changes slope at zero elastic
             # deformation (contact lift-off, crack closure): exact for piecewise-linear
             # laws, so chatter of a contact does not pollute the energy balance.

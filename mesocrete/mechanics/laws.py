@@ -125,6 +125,33 @@ def friction_shear(delta_s, ks, normal_force, friction, plastic_s):
 
 
 @njit(cache=True, inline="always")
+def spring_law(dn, ds, kind, kn, ks, tensile_force, yield_deformation, cohesion,
+               tan_friction, tan_residual, crack_width_max, slip_max, opening, plastic_n,
+               plastic_s, failed):
+    """Forces of one integration point at deformation (δn, δs) from its history.
+
+    The one dispatch over the laws that both solution methods call. Pure: returns
+    (Fn, Fs, opening, plastic_n, plastic_s, failed), the history after this deformation.
+    """
+    if kind == LAW_ELASTIC:
+        return kn * dn, ks * ds, opening, plastic_n, plastic_s, failed
+    if kind == LAW_CONTACT_BONDED:
+        return contact_normal(dn, kn), ks * ds, opening, plastic_n, plastic_s, failed
+    if kind == LAW_CONTACT_FRICTION:
+        fn = contact_normal(dn, kn)
+        fs, plastic_s = friction_shear(ds, ks, fn, tan_friction, plastic_s)
+        return fn, fs, opening, plastic_n, plastic_s, failed
+    fn, opening, plastic_n, failed = softening_normal(
+        dn, kn, tensile_force, yield_deformation, crack_width_max, opening, plastic_n, failed)
+    ratio = 1.0
+    if opening * kn > tensile_force:
+        ratio = tension_envelope(opening, kn, tensile_force, crack_width_max) / tensile_force
+    fs, plastic_s, failed = mohr_coulomb_shear(
+        ds, ks, fn, cohesion, tan_friction, tan_residual, ratio, slip_max, plastic_s, failed)
+    return fn, fs, opening, plastic_n, plastic_s, failed
+
+
+@njit(cache=True, inline="always")
 def tension_fracture_energy(tensile_force, kn, crack_width_max):
     """Energy one softening spring dissipates when fully opened: ½·F_tmax·w_max (N·mm)."""
     peak_opening = tensile_force / kn
