@@ -2,23 +2,28 @@
 (RQ's 180 s default would kill real runs) and is shown on the run record.
 
 Model: springs ≈ 2 integration points × 3 facets per cell; load increments from the
-strain the run must reach (``loading.deliver``) at ``strain_increment``, plus as many
-again at ``min_strain_increment`` over the last part of the path where springs crack;
-relaxation iterations per increment assumed at a quarter of ``max_iterations`` (at most
-2 000). Seconds = spring updates / Settings.spring_updates_per_s. The timeout is 4× that
-plus two minutes, clamped to [job_timeout_min_s, job_timeout_max_s].
+strain the run must reach (the solver's stop rule, ``stop_rule.expected_final_strain``)
+at ``strain_increment``, plus as many again at ``min_strain_increment`` over the last
+part of the path where springs crack. Passes over all springs per increment: explicit, a
+quarter of ``solver.max_iterations`` (at most 2 000); implicit, a quarter of
+``solver.max_newton_iterations`` (at most 400) iterations, each a spring pass plus a
+preconditioned solve, counted as IMPLICIT_SOLVE_PASSES passes. Seconds = spring updates
+/ Settings.spring_updates_per_s. The timeout is 4× that plus two minutes, clamped to
+[job_timeout_min_s, job_timeout_max_s].
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+from mesocrete.mechanics.stop_rule import expected_final_strain
 from mesocrete.spec import SpecimenSpec
 
-#: Strain a run has to reach for each `loading.deliver` (compression, -).
-_TARGET_STRAIN = {"modulus": 0.0005, "peak": 0.004, "full": 0.008}
 _SPRINGS_PER_CELL = 6
-_ITERATIONS_CAP = 2000
+_ITERATIONS_CAP = {"explicit": 2000, "implicit": 400}
+#: A preconditioned sparse solve costs about as much as this many passes over the springs
+#: (shared notes/implicit-solver-costs.md: one CHOLMOD solve of C1 ≈ 6 explicit steps).
+IMPLICIT_SOLVE_PASSES = 6
 
 
 @dataclass(frozen=True)
@@ -33,11 +38,16 @@ def estimate_cost(spec: SpecimenSpec, *, spring_updates_per_s: float,
                   timeout_min_s: int, timeout_max_s: int) -> CostEstimate:
     cells = spec.geometry.estimated_cells
     loading = spec.loading
-    target = min(_TARGET_STRAIN[loading.deliver], loading.max_strain)
+    target = expected_final_strain(loading)
     increments = target / loading.strain_increment
     if loading.deliver != "modulus":
         increments += 0.25 * target / loading.min_strain_increment
-    iterations = min(spec.solver.max_iterations / 4, _ITERATIONS_CAP)
+    solver = spec.solver
+    if solver.method == "implicit":
+        iterations = (min(solver.max_newton_iterations / 4, _ITERATIONS_CAP["implicit"])
+                      * (1 + IMPLICIT_SOLVE_PASSES))
+    else:
+        iterations = min(solver.max_iterations / 4, _ITERATIONS_CAP["explicit"])
     updates = _SPRINGS_PER_CELL * cells * increments * iterations
     seconds = 2.0 + updates / spring_updates_per_s
     timeout = int(min(max(4 * seconds + 120, timeout_min_s), timeout_max_s))

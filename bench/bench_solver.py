@@ -35,7 +35,8 @@ import numba
 from mesocrete import preset
 from mesocrete.geometry import build_mesh
 from mesocrete.mechanics.network import build_network
-from mesocrete.mechanics.solver import SolverState, relax
+from mesocrete.mechanics.explicit import relax
+from mesocrete.mechanics.state import SolverState
 from mesocrete.mechanics.stiffness import stable_time_step
 
 sizes, repeats, updates = json.loads(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3])
@@ -71,7 +72,7 @@ print(json.dumps(out))
 
 def measure(threads: int, sizes, repeats: int) -> dict:
     # MESOCRETE_PARALLEL_MIN_EDGES=0: the given thread count on every mesh (a run itself
-    # uses one thread below solver.PARALLEL_MIN_EDGES edges; the full-run rows show that).
+    # uses one thread below explicit.PARALLEL_MIN_EDGES edges; the full-run rows show that).
     environment = {**os.environ, "NUMBA_NUM_THREADS": str(threads),
                    "MESOCRETE_PARALLEL_MIN_EDGES": "0"}
     output = subprocess.run(

@@ -214,6 +214,26 @@ class Loading(_Model):
 
 
 class Solver(_Model):
+    method: Literal["implicit", "explicit"] = Field(
+        "explicit",
+        description="How each load increment is brought to equilibrium: 'implicit' "
+                    "(Newton iteration on the sparse stiffness; residual_tolerance) or "
+                    "'explicit' (dynamic relaxation, paper §4; tolerance, damping, "
+                    "time_step_safety).")
+    residual_tolerance: float = Field(
+        1e-6, gt=0, le=0.1,
+        description="Implicit: converged when the out-of-balance norm is below this "
+                    "fraction of the plate reaction (after the peak, of the peak "
+                    "reaction) (-).")
+    energy_tolerance: float = Field(
+        1e-8, gt=0, le=1.0,
+        description="Implicit: converged only when the energy of the last correction is "
+                    "below this fraction of the increment's external work (-).")
+    max_newton_iterations: int = Field(
+        400, ge=2, le=100_000,
+        description="Implicit: iterations in one increment (Newton, then preconditioned "
+                    "relaxation where Newton stalls) before it is cut in half; at the "
+                    "smallest increment it is settled by the explicit method.")
     time_step_safety: float = Field(
         0.9, gt=0, le=1.5,
         description="Time step as a fraction of the computed stable limit (-). Values "

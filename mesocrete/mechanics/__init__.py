@@ -9,7 +9,7 @@ work-horses run at the same speed as the command line (GNU OpenMP is not fork-sa
 numba terminates a forked child). OpenMP comes next, then workqueue (its threads sleep
 between parallel loops: each wake-up costs tens of microseconds, 2.5–8× slower on these
 small kernels). Small networks run on one thread whatever the layer
-(solver.PARALLEL_MIN_EDGES). Results do not depend on the layer or the thread count
+(explicit.PARALLEL_MIN_EDGES). Results do not depend on the layer or the thread count
 (fixed-order gathers; tested). NUMBA_THREADING_LAYER, if set, wins.
 
 The TBB runtime comes from the `tbb` wheel, which puts libtbb.so.12 in the environment's
@@ -57,4 +57,4 @@ if numba.config.THREADING_LAYER == "default":
 from .jitcache import kernel_cache  # noqa: E402
 
 with kernel_cache():
-    from . import kernels  # noqa: E402,F401
+    from . import implicit_kernels, kernels  # noqa: E402,F401

@@ -19,7 +19,7 @@ import numba
 
 HERE = Path(__file__).parent
 #: Every file whose numba functions the kernels compile into themselves.
-KERNEL_SOURCES = ("laws.py", "kernels.py")
+KERNEL_SOURCES = ("laws.py", "kernels.py", "implicit_kernels.py")
 
 
 def source_digest() -> str:

@@ -1,21 +1,20 @@
-"""Explicit dynamic relaxation under displacement control (paper §4).
+"""The quasi-static loading of a specimen: one increment loop for both solution methods.
 
-The loop, in Python because it decides, logs and records (the kernels do the arithmetic):
+The loop, in Python because it decides, logs and records (the methods do the arithmetic):
   for each load increment
-    ramp the top plate down by Δu over enough steps that the loading stays quasi-static,
-    relax until the out-of-balance forces and moments fall below the criterion,
+    move the top plate down by Δu and let the method bring the bodies to equilibrium
+      (`explicit.ExplicitMethod`: dynamic relaxation; `implicit.ImplicitMethod`:
+      Newton–Krylov); an implicit increment that does not converge is cut, and at the
+      smallest increment settled by the explicit method instead (counted);
     record a curve point (stress, strain, energies), maybe a frame, adapt the increment,
-    stop as soon as what the spec asks for ('modulus', 'peak', 'full') is known.
+    stop as soon as what the spec asks for is known (`stop_rule.StopRule`).
 
-Raises SolverError (with a specific cause) on NaN/Inf, on growth of the kinetic energy
-beyond the work put in (the signature of an unstable time step), or on a time step
-above the stable limit — never returns such a result.
+Raises SolverError (with a specific cause) instead of returning an untrustworthy result.
 """
 
 from __future__ import annotations
 
-import math
-import os
+import contextlib
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -24,146 +23,43 @@ import numba
 import numpy as np
 
 from ..geometry.mesh import SIDE_LEFT, SIDE_RIGHT, Mesh
-from ..spec import Solver, SpecimenSpec
-from . import kernels
+from ..spec import SpecimenSpec
+from .explicit import ExplicitMethod, solver_threads
+from .implicit import ImplicitMethod
 from .laws import LAW_SOFTENING
 from .network import Network
 from .result import CURVE_COLUMNS, Frame
-from .stiffness import TimeStep, UnstableTimeStepError, stable_time_step
+from .state import IncrementOutcome, SolverError, SolverState
+from .stiffness import TimeStep
+from .stop_rule import MODULUS_INCREMENTS, StopRule
 
-DEFAULT_TIME_STEP_SAFETY = Solver.model_fields["time_step_safety"].default
+__all__ = ["solve", "SolverError", "SolveOutput", "crack_width_per_facet"]
 
-#: Kinetic energy may never exceed this multiple of the work put in (energy balance says
-#: it is at most 1×); beyond it the integration is unstable.
-ENERGY_LIMIT_FACTOR = 2.0
-#: Post-peak, 'peak' runs stop once the stress has fallen below this fraction of the peak.
-PEAK_CONFIRM_FRACTION = 0.9
 #: An increment in which more than this fraction of the softening springs crack is "busy":
 #: the next one is halved (down to loading.min_strain_increment); a quiet one (a quarter of
 #: that, and no sharp stress drop) lets it grow again by 1.5×.
 CRACKING_FRACTION = 0.002
-#: A run in which more than this fraction of the increments ended at max_iterations
-#: (out of balance) is refused: its curve is not a quasi-static answer. Once the run has
-#: MIN_INCREMENTS_FOR_CONVERGENCE_CHECK increments, or at its end, whichever comes first.
+#: A run in which more than this fraction of the increments ended unconverged (explicit:
+#: at max_iterations, out of balance) is refused: its curve is not a quasi-static answer.
+#: Once the run has MIN_INCREMENTS_FOR_CONVERGENCE_CHECK increments, or at its end.
 MAX_UNCONVERGED_FRACTION = 0.2
 MIN_INCREMENTS_FOR_CONVERGENCE_CHECK = 5
-#: 'modulus' runs stop after this many elastic increments.
-MODULUS_INCREMENTS = 6
-
-
-class SolverError(RuntimeError):
-    """The run cannot give a trustworthy result; the message says why."""
-
+#: Implicit increments that took more Newton iterations than this do not let the next
+#: increment grow.
+HARD_NEWTON_ITERATIONS = 8
 
 ProgressCallback = Callable[[dict], None]
 FrameCallback = Callable[[Frame], None]
 
 
-@dataclass
-class SolverState:
-    """All mutable arrays of a run (struct of arrays, allocated once)."""
-
-    displacement: np.ndarray
-    velocity: np.ndarray
-    body_force: np.ndarray
-    opening: np.ndarray
-    plastic_n: np.ndarray
-    plastic_s: np.ndarray
-    failed: np.ndarray
-    force_n: np.ndarray
-    force_s: np.ndarray
-    delta_n: np.ndarray
-    delta_s: np.ndarray
-    edge_force: np.ndarray
-    spring_work: np.ndarray
-    residual_sq: np.ndarray
-    damping_work: np.ndarray
-    kinetic: np.ndarray
-    external_work: np.ndarray = field(default_factory=lambda: np.zeros(1))
-    active: np.ndarray = field(default_factory=lambda: np.ones(0, np.uint8))
-
-    @classmethod
-    def zeros(cls, network: Network) -> "SolverState":
-        nb, ns, ne = network.n_bodies, network.n_springs, network.n_edges
-        return cls(
-            displacement=np.zeros((nb, 3)), velocity=np.zeros((nb, 3)),
-            body_force=np.zeros((nb, 3)), opening=np.zeros(ns), plastic_n=np.zeros(ns),
-            plastic_s=np.zeros(ns), failed=np.zeros(ns, np.int8), force_n=np.zeros(ns),
-            force_s=np.zeros(ns), delta_n=np.zeros(ns), delta_s=np.zeros(ns),
-            edge_force=np.zeros((ne, 4)), spring_work=np.zeros(ns),
-            residual_sq=np.zeros(nb), damping_work=np.zeros(nb), kinetic=np.zeros(nb),
-            active=np.ones(nb, np.uint8))
-
-    # --- energies (N·mm) ----------------------------------------------------------------
-    def stored_energy(self) -> float:
-        return float(np.sum(0.5 * self.force_n * (self.delta_n - self.plastic_n)
-                            + 0.5 * self.force_s * (self.delta_s - self.plastic_s)))
-
-    def energies(self) -> dict[str, float]:
-        stored = self.stored_energy()
-        work = float(np.sum(self.spring_work))
-        return {
-            "external_work": float(self.external_work[0]),
-            "elastic_energy": stored,
-            "dissipated_energy": work - stored,
-            "kinetic_energy": float(np.sum(self.kinetic)),
-            "damping_energy": float(np.sum(self.damping_work)),
-        }
-
-
-#: Networks with fewer edges than this (about 700 cells) are solved on one thread, where
-#: a second one costs more in scheduling than it gains (TBB, 307 cells / 877 edges: 0.9×;
-#: C2, 3 700 edges: 1.5× faster to the peak, 7.2 -> 4.7 s, and no slower with the other
-#: core busy; bench/bench_solver.py). The paper's specimens at 2 mm have 0.9 (C3) to 15
-#: (C1) thousand edges. The environment variable MESOCRETE_PARALLEL_MIN_EDGES overrides it
-#: (0: always parallel).
-PARALLEL_MIN_EDGES = int(os.environ.get("MESOCRETE_PARALLEL_MIN_EDGES", "2000"))
-
-
-def solver_threads(network: Network, available: int) -> int:
-    """Threads the relaxation of this network uses (1 below PARALLEL_MIN_EDGES)."""
-    return available if network.n_edges >= PARALLEL_MIN_EDGES else 1
-
-
-def relax(network: Network, state: SolverState, timestep: TimeStep, *, max_steps: int,
-          ramp_steps: int = 0, plate_step: float = 0.0, tolerance: float,
-          reaction_floor: float = 0.0, check_every: int, damping: float,
-          skip_balanced: bool = False,
-          energy_limit_factor: float = ENERGY_LIMIT_FACTOR) -> tuple[int, int, float]:
-    """One call of the relaxation kernel; returns (steps, status, residual ratio).
-
-    Converged: out-of-balance norm ≤ tolerance · max(|plate reaction|, reaction_floor).
-    """
-    n = network
-    s = state
+@contextlib.contextmanager
+def _thread_limit(network: Network):
     threads = numba.get_num_threads()
     numba.set_num_threads(solver_threads(network, threads))
     try:
-        return kernels.relax(
-            max_steps, ramp_steps, plate_step, n.top_plate, tolerance, reaction_floor,
-            check_every,
-            energy_limit_factor,
-            n.body_a, n.body_b, n.lever_a, n.lever_b, n.normal, n.kn, n.ks, n.law,
-            n.tensile_force, n.yield_deformation, n.cohesion, n.tan_friction, n.tan_residual,
-            n.crack_width_max, n.slip_max, n.body_edge_offsets, n.body_edge_index, n.body_edge_is_b,
-            n.free, timestep.mass, n.lever, damping, timestep.dt, skip_balanced,
-            s.displacement, s.velocity, s.body_force, s.opening, s.plastic_n, s.plastic_s,
-            s.failed, s.force_n, s.force_s, s.delta_n, s.delta_s, s.edge_force, s.spring_work,
-            s.residual_sq, s.damping_work, s.kinetic, s.external_work, s.active)
+        yield
     finally:
         numba.set_num_threads(threads)
-
-
-def check_status(status: int, steps: int, timestep: TimeStep) -> None:
-    if status == kernels.STATUS_NOT_FINITE:
-        raise SolverError(
-            f"non-finite forces or velocities after {steps} steps (time step {timestep.dt:.4g}, "
-            f"stable limit {timestep.stable_limit:.4g}): the run is numerically unstable")
-    if status == kernels.STATUS_ENERGY_GROWTH:
-        raise SolverError(
-            f"kinetic energy grew beyond {ENERGY_LIMIT_FACTOR:g}× the work put in after "
-            f"{steps} steps: the time step ({timestep.dt:.4g}) is above the stable limit "
-            f"of this network (computed bound {timestep.stable_limit:.4g})")
 
 
 def crack_width_per_facet(network: Network, state: SolverState) -> np.ndarray:
@@ -223,73 +119,87 @@ class _FrameKeeper:
 class SolveOutput:
     curve: dict[str, np.ndarray]
     frames: list[Frame]
-    steps: int
+    steps: int                    # passes over all springs (explicit steps, implicit evaluations)
     spring_updates: int
     loop_time_s: float
-    timestep: TimeStep
+    timestep: TimeStep | None     # the explicit method's (None if it never ran)
     unconverged_increments: int
     warnings: list[str]
+    method: str = "explicit"
+    solver_stats: dict = field(default_factory=dict)
+
+
+@dataclass
+class _Counters:
+    steps: int = 0
+    newton_iterations: int = 0
+    linear_iterations: int = 0
+    factorizations: int = 0
+    increment_cuts: int = 0
+    explicit_fallbacks: list[int] = field(default_factory=list)
+    unconverged: int = 0
+
+    def add(self, outcome: IncrementOutcome, method: str) -> None:
+        self.steps += outcome.evaluations
+        if method == "implicit":
+            self.newton_iterations += outcome.iterations
+            self.linear_iterations += outcome.linear_iterations
+            self.factorizations += outcome.factorizations
 
 
 def solve(mesh: Mesh, network: Network, spec: SpecimenSpec, *,
           on_progress: ProgressCallback | None = None,
           on_frame: FrameCallback | None = None) -> SolveOutput:
     """Load the specimen in displacement control until the spec's question is answered."""
-    try:
-        timestep = stable_time_step(network, spec)
-    except UnstableTimeStepError as error:
-        raise SolverError(str(error)) from None
-    solver, loading, materials = spec.solver, spec.loading, spec.materials
+    with _thread_limit(network):
+        return _solve(mesh, network, spec, on_progress, on_frame)
+
+
+def _solve(mesh, network, spec, on_progress, on_frame) -> SolveOutput:
+    solver, loading = spec.solver, spec.loading
     state = SolverState.zeros(network)
+    explicit: ExplicitMethod | None = None
+    if solver.method == "implicit":
+        method = ImplicitMethod(network, spec, state)
+    else:
+        method = explicit = ExplicitMethod(network, spec, state)
     height, area = mesh.height, mesh.width * mesh.thickness
     left, right = _lateral_cells(mesh)
-
-    # Per-step plate movement: a small fraction of a typical spring's cracking deformation.
-    softening = network.law == LAW_SOFTENING
-    n_softening_springs = 2 * int(softening.sum())
-    cracking = (network.tensile_force[softening] / network.kn[softening]
-                if softening.any() else
-                np.array([materials.mortar.tensile_strength_mpa
-                          / materials.mortar.elastic_modulus_mpa * 2 * mesh.height]))
-    # ... at the default time step, and in proportion to the step otherwise, so that the
-    # loading rate per unit of (pseudo-)time, and with it the answer, does not depend on
-    # time_step_safety (measured before: C3 post-peak stress 10.0 vs 14.0 MPa at 0.9 vs 0.5).
-    step_ratio = (timestep.dt / timestep.stable_limit) / DEFAULT_TIME_STEP_SAFETY
-    plate_step_max = solver.plate_step_fraction * float(np.median(cracking)) * step_ratio
+    n_softening_springs = 2 * int((network.law == LAW_SOFTENING).sum())
 
     increment = loading.strain_increment
-    strain = 0.0
     rows: list[dict] = []
     keeper = _FrameKeeper(wanted=loading.n_frames,
                           spacing=max(loading.max_strain / max(loading.n_frames, 1) / 8,
                                       loading.strain_increment))
-    peak_stress, peak_index = 0.0, -1
-    total_steps = 0
-    unconverged = 0
+    stop = StopRule(loading)
+    counters = _Counters()
     warnings: list[str] = []
     cracked_before = 0
     previous_stress = 0.0
     fraction = 0.0
+    ratio = 0.0
     started = time.perf_counter()
 
     while True:
-        step_displacement = increment * height
-        ramp_steps = max(1, math.ceil(step_displacement / plate_step_max))
-        plate_step = step_displacement / ramp_steps
-        # The criterion is relative to the peak reaction reached so far, not the present
-        # one: every point of the curve then settles to the same absolute stress error
-        # (tolerance × peak). Relative to the present reaction it tightened 2.4× down the
-        # softening branch, where the softened specimen relaxes slowest (C1: up to 5 000
-        # steps per increment; with the floor 30 % fewer steps in all, same peak).
-        steps, status, ratio = relax(
-            network, state, timestep, max_steps=ramp_steps + solver.max_iterations,
-            ramp_steps=ramp_steps, plate_step=plate_step, tolerance=solver.tolerance,
-            reaction_floor=peak_stress * area, check_every=solver.check_every,
-            damping=solver.damping, skip_balanced=solver.skip_balanced)
-        total_steps += steps
-        check_status(status, total_steps, timestep)
-        if status == kernels.STATUS_MAX_ITERATIONS:
-            unconverged += 1
+        floor = stop.peak_stress * area
+        outcome = method.advance(increment * height, floor)
+        counters.add(outcome, method.name)
+        if not outcome.advanced:
+            if increment > loading.min_strain_increment:
+                # cut the increment and try again from the same converged state
+                increment = max(increment * 0.5, loading.min_strain_increment)
+                counters.increment_cuts += 1
+                continue
+            if explicit is None:
+                explicit = ExplicitMethod(network, spec, state)
+            outcome = explicit.advance(increment * height, floor)
+            counters.add(outcome, explicit.name)
+            counters.explicit_fallbacks.append(len(rows))
+            method.forget_predictor()
+        if not outcome.converged:
+            counters.unconverged += 1
+        ratio = outcome.residual_ratio
         strain = -state.displacement[network.top_plate, 1] / height
         stress = state.body_force[network.top_plate, 1] / area
         cracked = int(np.count_nonzero(state.failed))
@@ -297,14 +207,12 @@ def solve(mesh: Mesh, network: Network, spec: SpecimenSpec, *,
         if len(left) and len(right):
             lateral = float(state.displacement[right, 0].mean()
                             - state.displacement[left, 0].mean()) / mesh.width
-        row = {"strain": strain, "stress_mpa": stress, "lateral_strain": lateral,
-               **state.energies(), "n_cracked": cracked, "iterations": steps}
-        rows.append(row)
+        rows.append({"strain": strain, "stress_mpa": stress, "lateral_strain": lateral,
+                     **state.energies(), "n_cracked": cracked,
+                     "iterations": outcome.iterations})
 
-        is_peak = stress > peak_stress
-        if is_peak:
-            peak_stress, peak_index = stress, len(rows) - 1
-        frame = None
+        is_peak = stress > stop.peak_stress
+        done = stop.add(strain, stress)
         if keeper.due(strain) or (is_peak and keeper.wanted > 0):
             frame = Frame(index=-1, strain=strain, stress_mpa=stress,
                           crack_width=crack_width_per_facet(network, state),
@@ -315,38 +223,25 @@ def solve(mesh: Mesh, network: Network, spec: SpecimenSpec, *,
                 keeper.peak = Frame(**{**frame.__dict__, "is_peak": True})
             if on_frame is not None:
                 on_frame(frame)
-
-        # ---- stop as soon as the question is answered -------------------------------
-        post_peak = peak_index >= 0 and stress < peak_stress * 0.999 and peak_index < len(rows) - 1
-        done = False
-        if loading.deliver == "modulus":
-            done = len(rows) >= MODULUS_INCREMENTS
-        elif loading.deliver == "peak":
-            done = post_peak and stress < PEAK_CONFIRM_FRACTION * peak_stress
-        else:
-            done = post_peak and stress < loading.stop_stress_fraction * peak_stress
-        if strain >= loading.max_strain and not done:
-            done = True
-            if loading.deliver != "modulus" and not post_peak:
-                warnings.append(f"reached max_strain {loading.max_strain:g} before the peak")
+        if stop.max_strain_before_peak:
+            warnings.append(f"reached max_strain {loading.max_strain:g} before the peak")
         elapsed = time.perf_counter() - started
         if on_progress is not None:
             # Never backwards: the post-peak estimate can dip when the stress recovers.
-            fraction = max(fraction, _progress_fraction(loading, strain, stress, peak_stress,
-                                                        post_peak, len(rows)))
+            fraction = max(fraction, _progress_fraction(stop, strain, stress))
             on_progress({"fraction": 1.0 if done else fraction, "strain": strain,
                          "stress_mpa": stress, "elapsed_s": elapsed,
                          "eta_s": 0.0 if done else elapsed * (1 - fraction) / max(fraction, 1e-3),
-                         "stage": "done" if done else ("post-peak" if post_peak else "loading"),
-                         "steps": total_steps, "n_cracked": cracked})
+                         "stage": "done" if done else ("post-peak" if stop.post_peak else "loading"),
+                         "steps": counters.steps, "n_cracked": cracked})
         if (done or len(rows) >= MIN_INCREMENTS_FOR_CONVERGENCE_CHECK) \
-                and unconverged > MAX_UNCONVERGED_FRACTION * len(rows):
+                and counters.unconverged > MAX_UNCONVERGED_FRACTION * len(rows):
             raise SolverError(
-                f"relaxation did not converge in {unconverged} of {len(rows)} load increments "
-                f"(out-of-balance ratio {ratio:.2e} > tolerance {solver.tolerance:g} after "
-                f"{solver.max_iterations} iterations): the curve would not be quasi-static; "
-                "raise solver.max_iterations, keep solver.mass_scaling on, or use a coarser "
-                "solver.tolerance")
+                f"relaxation did not converge in {counters.unconverged} of {len(rows)} load "
+                f"increments (out-of-balance ratio {ratio:.2e} > tolerance "
+                f"{solver.tolerance:g} after {solver.max_iterations} iterations): the curve "
+                "would not be quasi-static; raise solver.max_iterations, keep "
+                "solver.mass_scaling on, or use a coarser solver.tolerance")
         if done:
             break
 
@@ -354,9 +249,10 @@ def solve(mesh: Mesh, network: Network, spec: SpecimenSpec, *,
         new_cracks = cracked - cracked_before
         cracked_before = cracked
         busy = CRACKING_FRACTION * max(n_softening_springs, 1)
-        if new_cracks > busy or (post_peak and stress < previous_stress - 0.02 * peak_stress):
+        hard = method.name == "implicit" and outcome.iterations > HARD_NEWTON_ITERATIONS
+        if new_cracks > busy or (stop.post_peak and stress < previous_stress - 0.02 * stop.peak_stress):
             increment = max(increment * 0.5, loading.min_strain_increment)
-        elif new_cracks < 0.25 * busy:
+        elif new_cracks < 0.25 * busy and not hard:
             increment = min(increment * 1.5, loading.strain_increment)
         previous_stress = stress
 
@@ -364,21 +260,33 @@ def solve(mesh: Mesh, network: Network, spec: SpecimenSpec, *,
     curve = {name: np.array([r[name] for r in rows],
                             dtype=np.int64 if name in ("n_cracked", "iterations") else np.float64)
              for name in CURVE_COLUMNS}
-    if unconverged:
-        warnings.append(f"{unconverged} of {len(rows)} increments reached max_iterations "
-                        "before the out-of-balance criterion")
-    return SolveOutput(curve=curve, frames=keeper.final(), steps=total_steps,
-                       spring_updates=total_steps * network.n_springs, loop_time_s=loop_time,
-                       timestep=timestep, unconverged_increments=unconverged,
-                       warnings=warnings)
+    if counters.unconverged:
+        warnings.append(f"{counters.unconverged} of {len(rows)} increments reached "
+                        "max_iterations before the out-of-balance criterion")
+    if counters.explicit_fallbacks:
+        warnings.append(f"{len(counters.explicit_fallbacks)} increments were settled by the "
+                        "explicit method (the implicit iteration did not converge)")
+    stats = {}
+    if solver.method == "implicit":
+        stats = {"newton_iterations": counters.newton_iterations,
+                 "linear_iterations": counters.linear_iterations,
+                 "factorizations": counters.factorizations,
+                 "increment_cuts": counters.increment_cuts,
+                 "explicit_fallback_increments": list(counters.explicit_fallbacks)}
+    return SolveOutput(curve=curve, frames=keeper.final(), steps=counters.steps,
+                       spring_updates=counters.steps * network.n_springs,
+                       loop_time_s=loop_time,
+                       timestep=explicit.timestep if explicit is not None else None,
+                       unconverged_increments=counters.unconverged, warnings=warnings,
+                       method=solver.method, solver_stats=stats)
 
 
-def _progress_fraction(loading, strain, stress, peak_stress, post_peak, n_rows) -> float:
+def _progress_fraction(stop: StopRule, strain: float, stress: float) -> float:
+    loading = stop.loading
     if loading.deliver == "modulus":
-        return min(n_rows / MODULUS_INCREMENTS, 1.0)
+        return min(stop.n_points / MODULUS_INCREMENTS, 1.0)
     by_strain = strain / loading.max_strain
-    if not post_peak:
+    if not stop.post_peak:
         return max(by_strain, 0.5 * min(strain / 0.0025, 0.95))
-    end = PEAK_CONFIRM_FRACTION if loading.deliver == "peak" else loading.stop_stress_fraction
-    drop = (peak_stress - stress) / max(peak_stress * (1 - end), 1e-12)
+    drop = (stop.peak_stress - stress) / max(stop.peak_stress * (1 - stop.end_fraction), 1e-12)
     return max(by_strain, 0.5 + 0.5 * min(max(drop, 0.0), 0.99))

@@ -11,8 +11,8 @@ Questions and the quantity each is judged by:
 
 The solver's path does not depend on `loading.deliver`, only where it stops, so the
 curve a 'peak' or 'modulus' run returns is the first rows of a 'full' run's curve;
-`truncate` cuts a full curve where the solver would have stopped, with the same rules as
-mechanics.solver (MODULUS_INCREMENTS, PEAK_CONFIRM_FRACTION, max_strain). The time such a
+`truncate` cuts a full curve where the solver would have stopped, with the solver's own
+stop rule (mechanics.stop_rule). The time such a
 run would take is estimated from the relaxation steps spent up to that row.
 """
 
@@ -21,7 +21,8 @@ from __future__ import annotations
 import numpy as np
 
 from .. import analysis
-from ..mechanics.solver import MODULUS_INCREMENTS, PEAK_CONFIRM_FRACTION
+from ..mechanics.stop_rule import StopRule
+from ..spec import Loading
 
 QUESTIONS = ("modulus", "peak", "full")
 #: The quantity (metric name) that decides each question.
@@ -34,26 +35,18 @@ CURVE_POINTS = 400
 
 def stop_row(curve: dict[str, np.ndarray], deliver: str, max_strain: float) -> int:
     """Index of the last row a run with loading.deliver = `deliver` would record."""
+    if deliver not in QUESTIONS:
+        raise ValueError(f"deliver must be one of {QUESTIONS}, not {deliver!r}")
     stress, strain = curve["stress_mpa"], curve["strain"]
-    n = len(stress)
-    if n == 0:
+    if len(stress) == 0:
         return -1
     if deliver == "full":
-        return n - 1
-    if deliver == "modulus":
-        return min(MODULUS_INCREMENTS, n) - 1
-    if deliver != "peak":
-        raise ValueError(f"deliver must be one of {QUESTIONS}, not {deliver!r}")
-    peak_stress, peak_index = 0.0, -1
-    for i in range(n):
-        if stress[i] > peak_stress:
-            peak_stress, peak_index = float(stress[i]), i
-        post_peak = peak_index >= 0 and stress[i] < peak_stress * 0.999 and peak_index < i
-        if post_peak and stress[i] < PEAK_CONFIRM_FRACTION * peak_stress:
+        return len(stress) - 1
+    rule = StopRule(Loading(deliver=deliver, max_strain=max_strain))
+    for i in range(len(stress)):
+        if rule.add(float(strain[i]), float(stress[i])):
             return i
-        if strain[i] >= max_strain:
-            return i
-    return n - 1
+    return len(stress) - 1
 
 
 def truncate(curve: dict[str, np.ndarray], deliver: str, max_strain: float) -> dict[str, np.ndarray]:

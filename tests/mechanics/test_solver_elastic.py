@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from mesocrete.mechanics import kernels
-from mesocrete.mechanics.solver import SolverError, SolverState, check_status, relax
+from mesocrete.mechanics.explicit import check_status, relax
+from mesocrete.mechanics.state import SolverError, SolverState
 from mesocrete.mechanics.stiffness import TimeStep, free_dofs, stable_time_step
 
 from .conftest import exact_elastic

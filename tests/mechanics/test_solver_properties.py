@@ -38,7 +38,7 @@ print(json.dumps({"digest": digest.hexdigest(), "threads": numba.get_num_threads
 
 def _run_with_threads(spec: SpecimenSpec, threads: int, parallel_min_edges: int = 0) -> dict:
     # parallel_min_edges=0: the parallel loops really run on `threads` threads (by default
-    # a network this small is solved on one thread, see solver.PARALLEL_MIN_EDGES).
+    # a network this small is solved on one thread, see explicit.PARALLEL_MIN_EDGES).
     env = {**os.environ, "NUMBA_NUM_THREADS": str(threads),
            "MESOCRETE_PARALLEL_MIN_EDGES": str(parallel_min_edges)}
     out = subprocess.run([sys.executable, "-c", _DIGEST_SCRIPT, spec.model_dump_json()],

@@ -1,0 +1,133 @@
+"""Explicit solution of one load increment: dynamic relaxation (paper §4 step 7).
+
+The top plate is ramped down over enough central-difference steps that the loading stays
+quasi-static, then held while the bodies relax (local damping) until the out-of-balance
+forces and moments fall below solver.tolerance × the plate reaction (after the peak, the
+peak reaction). The arithmetic is in kernels.py; this module decides and checks.
+
+Raises SolverError (with a specific cause) on NaN/Inf, on growth of the kinetic energy
+beyond the work put in (the signature of an unstable time step), or on a time step
+above the stable limit.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numba
+import numpy as np
+
+from ..spec import Solver, SpecimenSpec
+from . import kernels
+from .laws import LAW_SOFTENING
+from .network import Network
+from .state import IncrementOutcome, SolverError, SolverState
+from .stiffness import TimeStep, UnstableTimeStepError, stable_time_step
+
+DEFAULT_TIME_STEP_SAFETY = Solver.model_fields["time_step_safety"].default
+
+#: Kinetic energy may never exceed this multiple of the work put in (energy balance says
+#: it is at most 1×); beyond it the integration is unstable.
+ENERGY_LIMIT_FACTOR = 2.0
+
+
+#: Networks with fewer edges than this (about 700 cells) are solved on one thread, where
+#: a second one costs more in scheduling than it gains (TBB, 307 cells / 877 edges: 0.9×;
+#: C2, 3 700 edges: 1.5× faster to the peak, 7.2 -> 4.7 s, and no slower with the other
+#: core busy; bench/bench_solver.py). The paper's specimens at 2 mm have 0.9 (C3) to 15
+#: (C1) thousand edges. The environment variable MESOCRETE_PARALLEL_MIN_EDGES overrides it
+#: (0: always parallel).
+PARALLEL_MIN_EDGES = int(os.environ.get("MESOCRETE_PARALLEL_MIN_EDGES", "2000"))
+
+
+def solver_threads(network: Network, available: int) -> int:
+    """Threads the relaxation of this network uses (1 below PARALLEL_MIN_EDGES)."""
+    return available if network.n_edges >= PARALLEL_MIN_EDGES else 1
+
+
+def relax(network: Network, state: SolverState, timestep: TimeStep, *, max_steps: int,
+          ramp_steps: int = 0, plate_step: float = 0.0, tolerance: float,
+          reaction_floor: float = 0.0, check_every: int, damping: float,
+          skip_balanced: bool = False,
+          energy_limit_factor: float = ENERGY_LIMIT_FACTOR) -> tuple[int, int, float]:
+    """One call of the relaxation kernel; returns (steps, status, residual ratio).
+
+    Converged: out-of-balance norm ≤ tolerance · max(|plate reaction|, reaction_floor).
+    """
+    n = network
+    s = state
+    threads = numba.get_num_threads()
+    numba.set_num_threads(solver_threads(network, threads))
+    try:
+        return kernels.relax(
+            max_steps, ramp_steps, plate_step, n.top_plate, tolerance, reaction_floor,
+            check_every,
+            energy_limit_factor,
+            n.body_a, n.body_b, n.lever_a, n.lever_b, n.normal, n.kn, n.ks, n.law,
+            n.tensile_force, n.yield_deformation, n.cohesion, n.tan_friction, n.tan_residual,
+            n.crack_width_max, n.slip_max, n.body_edge_offsets, n.body_edge_index, n.body_edge_is_b,
+            n.free, timestep.mass, n.lever, damping, timestep.dt, skip_balanced,
+            s.displacement, s.velocity, s.body_force, s.opening, s.plastic_n, s.plastic_s,
+            s.failed, s.force_n, s.force_s, s.delta_n, s.delta_s, s.edge_force, s.spring_work,
+            s.residual_sq, s.damping_work, s.kinetic, s.external_work, s.active)
+    finally:
+        numba.set_num_threads(threads)
+
+
+def check_status(status: int, steps: int, timestep: TimeStep) -> None:
+    if status == kernels.STATUS_NOT_FINITE:
+        raise SolverError(
+            f"non-finite forces or velocities after {steps} steps (time step {timestep.dt:.4g}, "
+            f"stable limit {timestep.stable_limit:.4g}): the run is numerically unstable")
+    if status == kernels.STATUS_ENERGY_GROWTH:
+        raise SolverError(
+            f"kinetic energy grew beyond {ENERGY_LIMIT_FACTOR:g}× the work put in after "
+            f"{steps} steps: the time step ({timestep.dt:.4g}) is above the stable limit "
+            f"of this network (computed bound {timestep.stable_limit:.4g})")
+
+
+class ExplicitMethod:
+    """Settles load increments by dynamic relaxation, in place on the state."""
+
+    name = "explicit"
+
+    def __init__(self, network: Network, spec: SpecimenSpec, state: SolverState):
+        try:
+            self.timestep = stable_time_step(network, spec)
+        except UnstableTimeStepError as error:
+            raise SolverError(str(error)) from None
+        self.network, self.state, self.solver = network, state, spec.solver
+        materials = spec.materials
+        # Per-step plate movement: a small fraction of a typical spring's cracking
+        # deformation ...
+        softening = network.law == LAW_SOFTENING
+        cracking = (network.tensile_force[softening] / network.kn[softening]
+                    if softening.any() else
+                    np.array([materials.mortar.tensile_strength_mpa
+                              / materials.mortar.elastic_modulus_mpa
+                              * 2 * spec.geometry.height_mm]))
+        # ... at the default time step, and in proportion to the step otherwise, so that
+        # the loading rate per unit of (pseudo-)time, and with it the answer, does not
+        # depend on time_step_safety.
+        step_ratio = (self.timestep.dt / self.timestep.stable_limit) / DEFAULT_TIME_STEP_SAFETY
+        self.plate_step_max = (self.solver.plate_step_fraction * float(np.median(cracking))
+                               * step_ratio)
+        self.total_steps = 0
+
+    def advance(self, plate_step: float, reaction_floor: float) -> IncrementOutcome:
+        """Ramp the top plate down by plate_step (mm), then relax."""
+        ramp_steps = max(1, math.ceil(plate_step / self.plate_step_max))
+        # The criterion is relative to the peak reaction reached so far (the floor), not
+        # the present one: every point of the curve then settles to the same absolute
+        # stress error (tolerance × peak).
+        steps, status, ratio = relax(
+            self.network, self.state, self.timestep,
+            max_steps=ramp_steps + self.solver.max_iterations, ramp_steps=ramp_steps,
+            plate_step=plate_step / ramp_steps, tolerance=self.solver.tolerance,
+            reaction_floor=reaction_floor, check_every=self.solver.check_every,
+            damping=self.solver.damping, skip_balanced=self.solver.skip_balanced)
+        self.total_steps += steps
+        check_status(status, self.total_steps, self.timestep)
+        return IncrementOutcome(converged=status == kernels.STATUS_CONVERGED, advanced=True,
+                                iterations=steps, evaluations=steps, residual_ratio=ratio)

@@ -1,0 +1,285 @@
+"""Implicit solution of one load increment: Newton–Krylov on the equilibrium of the bodies.
+
+Unknowns: (u, v, θ) of every cell; the plates are kinematic. Given the top plate's new
+position, find the cell displacements at which every cell's springs are in balance,
+with each spring's history taken from the last converged state (backward Euler): the
+history advances only when the increment is accepted, so an iteration that wanders
+never cracks a spring for good.
+
+Each Newton iteration
+  1. evaluates the springs at the trial displacement and their tangents
+     (implicit_kernels.trial_forces), and the out-of-balance forces r of the cells;
+  2. solves K_t δ = r, K_t the consistent tangent (non-symmetric where springs slide,
+     indefinite where they soften), with GMRES preconditioned by a Cholesky factor of
+     an SPD stiffness: the tangent with each spring's normal and shear slope clipped
+     from below (PRECONDITIONER_FLOOR of its elastic one). The factor is reused over
+     increments and refreshed only when GMRES needs many iterations (the factorization
+     costs about 60 preconditioned solves; see shared notes/implicit-solver-costs.md);
+  3. backtracks along δ until ‖r‖ decreases (a line search).
+Converged when ‖r‖ ≤ residual_tolerance · max(|plate reaction|, reaction floor) — the
+explicit solver's measure, far tighter — and the energy of the last correction |δ·r| is
+below energy_tolerance × the increment's external work. An increment that does not
+converge is reported so; the driver cuts it and, as a last resort, settles it with the
+explicit method.
+
+Energy: the springs' work over an accepted increment is booked along the straight path
+between the two states (PATH_SUBSTEPS sub-steps, history following the path); the
+difference from the trapezoidal work, which the plate's work equals at equilibrium, is
+what the method itself dissipates ('damping_energy', as local damping is for the
+explicit method).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..spec import SpecimenSpec
+from . import implicit_kernels as ik
+from .linear import Factorization, dot, gmres, stiffness_pattern
+from .network import Network
+from .state import IncrementOutcome, SolverState
+
+#: Lower bound of the preconditioner's slopes, as a fraction of the elastic ones.
+PRECONDITIONER_FLOOR = 0.02
+#: Relative residual GMRES aims at in each Newton step.
+KRYLOV_TOLERANCE = 1e-4
+MAX_KRYLOV_ITERATIONS = 60
+#: Line-search halvings before the iteration gives up on the direction.
+MAX_BACKTRACKS = 6
+PATH_SUBSTEPS = 8
+#: Newton iterations over which the residual must at least halve, else the increment goes
+#: on by preconditioned relaxation (`_relax`).
+STALL_WINDOW = 3
+NEWTON_ITERATIONS = 10
+#: Heavy-ball coefficient of the preconditioned relaxation.
+RELAX_MOMENTUM = 0.8
+#: Fraction of the preconditioned step taken (P omits the friction coupling, so P⁻¹K can
+#: reach 2 and a full step would overshoot).
+RELAX_STEP = 0.5
+
+
+@dataclass
+class _Work:
+    """What one increment has spent so far."""
+
+    iterations: int = 0
+    evaluations: int = 0
+    linear_iterations: int = 0
+    factorizations: int = 0
+    refactored: bool = False
+    ratio: float = math.inf
+
+
+class ImplicitMethod:
+    """Settles load increments by Newton–Krylov; the state arrays are the committed ones."""
+
+    name = "implicit"
+
+    def __init__(self, network: Network, spec: SpecimenSpec, state: SolverState):
+        self.network = network
+        self.state = state
+        solver = spec.solver
+        self.residual_tolerance = solver.residual_tolerance
+        self.energy_tolerance = solver.energy_tolerance
+        self.max_iterations = solver.max_newton_iterations
+        self.pattern = stiffness_pattern(network)
+        ns = network.n_springs
+        self.trial = {name: np.zeros(ns) for name in ("opening", "plastic_n", "plastic_s")}
+        self.trial["failed"] = np.zeros(ns, np.int8)
+        self.tangent = np.zeros((ns, 4))
+        self.force_n, self.force_s = np.zeros(ns), np.zeros(ns)
+        self.delta_n, self.delta_s = np.zeros(ns), np.zeros(ns)
+        self.edge_force = np.zeros((network.n_edges, 4))
+        self.body_force = np.zeros((network.n_bodies, 3))
+        self.blocks = np.zeros((network.n_edges, 4, 3, 3))
+        cells = network.n_cells
+        self.scale = np.column_stack([np.ones(cells), np.ones(cells),
+                                      1.0 / network.lever[:cells]]).ravel()
+        self.elastic_law = np.column_stack([network.per_spring(network.kn),
+                                            np.zeros(ns), np.zeros(ns),
+                                            network.per_spring(network.ks)])
+        self.factor: Factorization | None = None
+        self.previous_step: np.ndarray | None = None  # cells' displacement in the last increment
+        self.previous_plate_step = 0.0
+
+    # --- evaluation ------------------------------------------------------------------
+    def _evaluate(self, displacement: np.ndarray, want_tangent: bool) -> np.ndarray:
+        n, s, t = self.network, self.state, self.trial
+        ik.trial_forces(displacement, n.body_a, n.body_b, n.lever_a, n.lever_b, n.normal,
+                        n.kn, n.ks, n.law, n.tensile_force, n.yield_deformation, n.cohesion,
+                        n.tan_friction, n.tan_residual, n.crack_width_max, n.slip_max,
+                        s.opening, s.plastic_n, s.plastic_s, s.failed,
+                        t["opening"], t["plastic_n"], t["plastic_s"], t["failed"],
+                        self.force_n, self.force_s, self.delta_n, self.delta_s,
+                        self.edge_force, want_tangent, self.tangent)
+        ik.gather_forces(self.edge_force, n.body_edge_offsets, n.body_edge_index,
+                         n.body_edge_is_b, self.body_force)
+        return self.body_force[: n.n_cells].reshape(-1).copy()
+
+    def _norm(self, residual: np.ndarray) -> float:
+        """The explicit solver's out-of-balance norm: forces and moments / lever."""
+        scaled = residual * self.scale
+        return math.sqrt(dot(scaled, scaled))
+
+    def _matrix(self, law_matrix: np.ndarray):
+        n = self.network
+        ik.stiffness_values(n.normal, n.lever_a, n.lever_b, law_matrix, self.blocks)
+        return self.pattern.matrix(self.blocks)
+
+    def _refactor(self) -> None:
+        """Factorize the SPD preconditioner from the present tangents."""
+        floor = PRECONDITIONER_FLOOR * self.elastic_law
+        law = np.column_stack([np.maximum(self.tangent[:, 0], floor[:, 0]),
+                               np.zeros(len(floor)), np.zeros(len(floor)),
+                               np.maximum(self.tangent[:, 3], floor[:, 3])])
+        self.factor = Factorization(self._matrix(law))
+
+    # --- one increment -----------------------------------------------------------------
+    def advance(self, plate_step: float, reaction_floor: float) -> IncrementOutcome:
+        """Move the top plate down by plate_step (mm) and solve for equilibrium."""
+        n, s = self.network, self.state
+        top = n.top_plate
+        start = s.displacement.copy()
+        trial = start.copy()
+        trial[top, 1] -= plate_step
+        if self.previous_step is not None and self.previous_plate_step > 0:
+            trial[: n.n_cells] += (plate_step / self.previous_plate_step) * self.previous_step
+        self._work = _Work()
+        self._floor = reaction_floor
+        self._external = None
+        residual = self._evaluate_counted(trial, want_tangent=True)
+        self._external = abs(0.5 * (s.body_force[top, 1] + self.body_force[top, 1]) * plate_step)
+        converged, trial, residual = self._newton(trial, residual)
+        if not converged:
+            converged, trial, residual = self._relax(trial, residual)
+        w = self._work
+        if converged:
+            self._commit(trial, start, plate_step)
+        # not converged: the trial arrays are dropped, the state stays at the start
+        return IncrementOutcome(converged, converged, w.iterations, w.evaluations, w.ratio,
+                                w.linear_iterations, w.factorizations)
+
+    def _evaluate_counted(self, displacement, want_tangent):
+        self._work.evaluations += 1
+        return self._evaluate(displacement, want_tangent)
+
+    def _converged(self, residual: np.ndarray, correction_energy: float) -> bool:
+        scale = max(abs(self.body_force[self.network.top_plate, 1]), self._floor, 1e-300)
+        self._work.ratio = self._norm(residual) / scale
+        return (self._work.ratio <= self.residual_tolerance
+                and correction_energy <= self.energy_tolerance * max(self._external, 1e-300))
+
+    def _newton(self, trial, residual):
+        """Newton–Krylov with a backtracking line search; gives up when the residual stops
+        falling (springs switching branches back and forth)."""
+        w = self._work
+        norm = self._norm(residual)
+        energy = math.inf
+        history: list[float] = []
+        for _ in range(NEWTON_ITERATIONS):
+            if self._converged(residual, energy):
+                return True, trial, residual
+            if not math.isfinite(norm):
+                return False, trial, residual
+            history.append(norm)
+            if len(history) > STALL_WINDOW and norm > 0.5 * history[-1 - STALL_WINDOW]:
+                break
+            w.iterations += 1
+            if self.factor is None:
+                self._refactor()
+                w.factorizations += 1
+            tangent = self._matrix(self.tangent)
+            krylov = gmres(tangent, residual, self.factor.solve, tolerance=KRYLOV_TOLERANCE,
+                           max_iterations=MAX_KRYLOV_ITERATIONS)
+            w.linear_iterations += krylov.iterations
+            if krylov.relative_residual > 0.5 and not w.refactored:
+                # the factor no longer resembles the tangent: refresh it (once per increment)
+                self._refactor()
+                w.factorizations += 1
+                w.refactored = True
+                krylov = gmres(tangent, residual, self.factor.solve,
+                               tolerance=KRYLOV_TOLERANCE, max_iterations=MAX_KRYLOV_ITERATIONS)
+                w.linear_iterations += krylov.iterations
+            step = krylov.solution.reshape(-1, 3)
+            alpha = 1.0
+            for _ in range(MAX_BACKTRACKS + 1):
+                candidate = trial.copy()
+                candidate[: self.network.n_cells] += alpha * step
+                candidate_residual = self._evaluate_counted(candidate, want_tangent=True)
+                candidate_norm = self._norm(candidate_residual)
+                if candidate_norm < (1.0 - 1e-4 * alpha) * norm:
+                    break
+                alpha *= 0.5
+            energy = abs(alpha * dot(krylov.solution, residual))
+            trial, residual, norm = candidate, candidate_residual, candidate_norm
+        return self._converged(residual, energy), trial, residual
+
+    def _relax(self, trial, residual):
+        """Modified Newton with momentum: steps P⁻¹r with the SPD factor P, accelerated by
+        a heavy ball whose velocity is zeroed whenever it runs against the forces (as
+        kinetic damping does in dynamic relaxation). Slower than Newton, but it settles
+        the non-smooth spring laws where Newton cycles between their branches."""
+        w = self._work
+        n_cells = self.network.n_cells
+        if not w.refactored:
+            self._refactor()
+            w.factorizations += 1
+            w.refactored = True
+        velocity = np.zeros_like(residual)
+        energy = math.inf
+        for _ in range(self.max_iterations):
+            if self._converged(residual, energy):
+                return True, trial, residual
+            if not math.isfinite(self._work.ratio):
+                break
+            w.iterations += 1
+            step = self.factor.solve(residual)
+            w.linear_iterations += 1
+            if dot(velocity, residual) < 0.0:
+                velocity[:] = 0.0
+            velocity = RELAX_MOMENTUM * velocity + RELAX_STEP * step
+            trial = trial.copy()
+            trial[:n_cells] += velocity.reshape(-1, 3)
+            energy = abs(dot(velocity, residual))
+            residual = self._evaluate_counted(trial, want_tangent=False)
+        return self._converged(residual, energy), trial, residual
+
+    def _commit(self, displacement: np.ndarray, start: np.ndarray, plate_step: float) -> None:
+        n, s, t = self.network, self.state, self.trial
+        top = n.top_plate
+        s.external_work[0] += 0.5 * (s.body_force[top, 1] + self.body_force[top, 1]) * plate_step
+        trapezoid = np.zeros(n.n_springs)
+        path = np.zeros(n.n_springs)
+        ik.trapezoid_work(s.delta_n, s.delta_s, s.force_n, s.force_s, s.plastic_n,
+                        self.delta_n, self.delta_s, self.force_n, self.force_s,
+                        t["plastic_n"], trapezoid)
+        ik.path_work(n.law, n.kn, n.ks, n.tensile_force, n.yield_deformation, n.cohesion,
+                     n.tan_friction, n.tan_residual, n.crack_width_max, n.slip_max,
+                     s.opening, s.plastic_n, s.plastic_s, s.failed, s.delta_n, s.delta_s,
+                     s.force_n, s.force_s, self.delta_n, self.delta_s, PATH_SUBSTEPS, path)
+        s.spring_work += path
+        s.algorithmic_work += trapezoid - path
+        s.opening[:] = t["opening"]
+        s.plastic_n[:] = t["plastic_n"]
+        s.plastic_s[:] = t["plastic_s"]
+        s.failed[:] = t["failed"]
+        s.force_n[:] = self.force_n
+        s.force_s[:] = self.force_s
+        s.delta_n[:] = self.delta_n
+        s.delta_s[:] = self.delta_s
+        s.edge_force[:] = self.edge_force
+        s.body_force[:] = self.body_force
+        self.previous_step = (displacement[: n.n_cells] - start[: n.n_cells]).copy()
+        self.previous_plate_step = plate_step
+        s.displacement[:] = displacement
+        scaled = self.body_force[: n.n_cells].copy()
+        scaled[:, 2] /= n.lever[: n.n_cells]
+        s.residual_sq[: n.n_cells] = np.sum(scaled * scaled, axis=1)
+
+    def forget_predictor(self) -> None:
+        """After an increment settled by another method, do not extrapolate from it."""
+        self.previous_step = None
+        self.previous_plate_step = 0.0

@@ -1,0 +1,231 @@
+"""numba kernels of the implicit solver: pure functions of plain arrays, no I/O.
+
+An implicit increment evaluates the springs at a trial displacement from the history of
+the last converged state (backward Euler: the history moves only when an increment is
+accepted), and the Newton iteration needs each spring's tangent at that trial point.
+
+  * `trial_forces` (parallel over edges): forces, trial history and, if asked, the 2×2
+    tangent of every integration point. The tangent is the one-sided difference of
+    `laws.spring_law` itself in the +δn and +δs directions, from the committed history:
+    the laws are piecewise linear, so away from a kink it is their exact slope (the
+    consistent tangent of the return mapping), and no law is written twice.
+  * `gather_forces` (parallel over bodies): each body sums its edges in the fixed CSR
+    order of the explicit solver, so results do not depend on the thread count.
+  * `stiffness_values` (parallel over edges): the global stiffness contribution of every
+    edge for a given per-point 2×2 law matrix, into fixed slots; the caller sums the
+    slots into CSR with `np.bincount` (serial, fixed order).
+  * `path_work`: the work each spring takes along the straight path of an accepted
+    increment, integrated in sub-steps with the history following the path; beside the
+    trapezoidal work of the increment it gives what the method itself dissipates.
+
+Point p = 2e + j; tangent[p] = (dFn/dδn, dFn/dδs, dFs/dδn, dFs/dδs).
+"""
+
+from __future__ import annotations
+
+from numba import njit, prange
+
+from .laws import spring_law
+
+#: Difference step of the tangent, relative to the point's deformation scale.
+TANGENT_STEP = 1e-7
+
+
+@njit(cache=True, inline="always")
+def _point_deformation(displacement, a, b, lever_a, lever_b, p, nx, ny):
+    ax = displacement[a, 0] - displacement[a, 2] * lever_a[p, 1]
+    ay = displacement[a, 1] + displacement[a, 2] * lever_a[p, 0]
+    bx = displacement[b, 0] - displacement[b, 2] * lever_b[p, 1]
+    by = displacement[b, 1] + displacement[b, 2] * lever_b[p, 0]
+    dx = bx - ax
+    dy = by - ay
+    return dx * nx + dy * ny, -dx * ny + dy * nx
+
+
+@njit(parallel=True, cache=True)
+def trial_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks, law,
+                 tensile_force, yield_deformation, cohesion, tan_friction, tan_residual,
+                 crack_width_max, slip_max,
+                 opening, plastic_n, plastic_s, failed,
+                 trial_opening, trial_plastic_n, trial_plastic_s, trial_failed,
+                 force_n, force_s, delta_n, delta_s, edge_force, want_tangent, tangent):
+    """Forces at `displacement` (n_bodies, 3) from the committed history (in).
+
+    Out: the trial history, forces and deformations per point, edge_force per edge (as in
+    kernels.spring_forces) and, if want_tangent, tangent (n_springs, 4).
+    """
+    for e in prange(len(kn)):
+        a = body_a[e]
+        b = body_b[e]
+        nx = normal[e, 0]
+        ny = normal[e, 1]
+        kind = law[e]
+        fx_total = 0.0
+        fy_total = 0.0
+        moment_a = 0.0
+        moment_b = 0.0
+        for p in range(2 * e, 2 * e + 2):
+            dn, ds = _point_deformation(displacement, a, b, lever_a, lever_b, p, nx, ny)
+            fn, fs, trial_opening[p], trial_plastic_n[p], trial_plastic_s[p], \
+                trial_failed[p] = spring_law(
+                    dn, ds, kind, kn[e], ks[e], tensile_force[e], yield_deformation[e],
+                    cohesion[e], tan_friction[e], tan_residual[e], crack_width_max,
+                    slip_max, opening[p], plastic_n[p], plastic_s[p], failed[p])
+            if want_tangent:
+                scale = abs(dn) + abs(ds) + tensile_force[e] / kn[e] + 1e-9
+                h = TANGENT_STEP * scale
+                fn1, fs1, _, _, _, _ = spring_law(
+                    dn + h, ds, kind, kn[e], ks[e], tensile_force[e], yield_deformation[e],
+                    cohesion[e], tan_friction[e], tan_residual[e], crack_width_max,
+                    slip_max, opening[p], plastic_n[p], plastic_s[p], failed[p])
+                fn2, fs2, _, _, _, _ = spring_law(
+                    dn, ds + h, kind, kn[e], ks[e], tensile_force[e], yield_deformation[e],
+                    cohesion[e], tan_friction[e], tan_residual[e], crack_width_max,
+                    slip_max, opening[p], plastic_n[p], plastic_s[p], failed[p])
+                tangent[p, 0] = (fn1 - fn) / h
+                tangent[p, 1] = (fn2 - fn) / h
+                tangent[p, 2] = (fs1 - fs) / h
+                tangent[p, 3] = (fs2 - fs) / h
+            force_n[p] = fn
+            force_s[p] = fs
+            delta_n[p] = dn
+            delta_s[p] = ds
+            fx = fn * nx - fs * ny
+            fy = fn * ny + fs * nx
+            fx_total += fx
+            fy_total += fy
+            moment_a += lever_a[p, 0] * fy - lever_a[p, 1] * fx
+            moment_b -= lever_b[p, 0] * fy - lever_b[p, 1] * fx
+        edge_force[e, 0] = fx_total
+        edge_force[e, 1] = fy_total
+        edge_force[e, 2] = moment_a
+        edge_force[e, 3] = moment_b
+
+
+@njit(parallel=True, cache=True)
+def gather_forces(edge_force, offsets, edge_index, is_b, body_force):
+    """body_force (n_bodies, 3): the springs' force and moment on every body."""
+    for body in prange(len(offsets) - 1):
+        fx = 0.0
+        fy = 0.0
+        moment = 0.0
+        for k in range(offsets[body], offsets[body + 1]):
+            e = edge_index[k]
+            if is_b[k]:
+                fx -= edge_force[e, 0]
+                fy -= edge_force[e, 1]
+                moment += edge_force[e, 3]
+            else:
+                fx += edge_force[e, 0]
+                fy += edge_force[e, 1]
+                moment += edge_force[e, 2]
+        body_force[body, 0] = fx
+        body_force[body, 1] = fy
+        body_force[body, 2] = moment
+
+
+@njit(cache=True, inline="always")
+def _operator_row(lever, p, i, k):
+    """B[k, i] of the 2×3 map (u, v, θ) -> displacement of point p at `lever`."""
+    if i == 2:
+        return -lever[p, 1] if k == 0 else lever[p, 0]
+    return 1.0 if i == k else 0.0
+
+
+@njit(parallel=True, cache=True)
+def stiffness_values(normal, lever_a, lever_b, law_matrix, values):
+    """values (n_edges, 4, 3, 3): blocks aa, ab, ba, bb of every edge's stiffness.
+
+    With δ = B_b q_b − B_a q_a in the global frame, (Fn, Fs) = D·Rᵀδ, R = [n t], the
+    spring pulls a by B_aᵀ R D Rᵀ δ and b by the opposite, so K_xy = s_x s_y B_xᵀ C B_y
+    with C = R D Rᵀ, s_a = −1, s_b = +1 (as stiffness.assemble_stiffness).
+    """
+    for e in prange(len(normal)):
+        nx = normal[e, 0]
+        ny = normal[e, 1]
+        for block in range(4):
+            for i in range(3):
+                for j in range(3):
+                    values[e, block, i, j] = 0.0
+        for p in range(2 * e, 2 * e + 2):
+            dnn = law_matrix[p, 0]
+            dns = law_matrix[p, 1]
+            dsn = law_matrix[p, 2]
+            dss = law_matrix[p, 3]
+            # C = R D Rᵀ with R = [[nx, -ny], [ny, nx]]
+            r00, r01, r10, r11 = nx, -ny, ny, nx
+            m00 = dnn * r00 + dns * r01
+            m01 = dnn * r10 + dns * r11
+            m10 = dsn * r00 + dss * r01
+            m11 = dsn * r10 + dss * r11
+            c00 = r00 * m00 + r01 * m10
+            c01 = r00 * m01 + r01 * m11
+            c10 = r10 * m00 + r11 * m10
+            c11 = r10 * m01 + r11 * m11
+            for block in range(4):
+                x_is_b = block >= 2
+                y_is_b = block == 1 or block == 3
+                sign = 1.0 if x_is_b == y_is_b else -1.0
+                for i in range(3):
+                    bx0 = _operator_row(lever_b if x_is_b else lever_a, p, i, 0)
+                    bx1 = _operator_row(lever_b if x_is_b else lever_a, p, i, 1)
+                    for j in range(3):
+                        by0 = _operator_row(lever_b if y_is_b else lever_a, p, j, 0)
+                        by1 = _operator_row(lever_b if y_is_b else lever_a, p, j, 1)
+                        values[e, block, i, j] += sign * (
+                            bx0 * (c00 * by0 + c01 * by1) + bx1 * (c10 * by0 + c11 * by1))
+
+
+@njit(parallel=True, cache=True)
+def path_work(law, kn, ks, tensile_force, yield_deformation, cohesion, tan_friction,
+              tan_residual, crack_width_max, slip_max, opening, plastic_n, plastic_s, failed,
+              delta_n_start, delta_s_start, force_n_start, force_s_start, delta_n_end,
+              delta_s_end, n_sub, work):
+    """work[p] += the work of point p along the straight path start → end (n_sub steps,
+    trapezoidal in each, the history following the path from the committed one)."""
+    for p in prange(len(delta_n_start)):
+        e = p // 2
+        kind = law[e]
+        o = opening[p]
+        pn = plastic_n[p]
+        ps = plastic_s[p]
+        fl = failed[p]
+        dn_old = delta_n_start[p]
+        ds_old = delta_s_start[p]
+        fn_old = force_n_start[p]
+        fs_old = force_s_start[p]
+        step_n = (delta_n_end[p] - dn_old) / n_sub
+        step_s = (delta_s_end[p] - ds_old) / n_sub
+        total = 0.0
+        for k in range(1, n_sub + 1):
+            dn = delta_n_start[p] + k * step_n
+            ds = delta_s_start[p] + k * step_s
+            offset_before = pn
+            fn, fs, o, pn, ps, fl = spring_law(
+                dn, ds, kind, kn[e], ks[e], tensile_force[e], yield_deformation[e],
+                cohesion[e], tan_friction[e], tan_residual[e], crack_width_max, slip_max,
+                o, pn, ps, fl)
+            # split at a change of sign of the elastic normal deformation, as the explicit
+            # kernel does (crack closure, contact lift-off)
+            if (dn_old - offset_before) * (dn - pn) < 0.0:
+                total += 0.5 * fn_old * (offset_before - dn_old) + 0.5 * fn * (dn - offset_before)
+            else:
+                total += 0.5 * (fn_old + fn) * (dn - dn_old)
+            total += 0.5 * (fs_old + fs) * (ds - ds_old)
+            dn_old = dn
+            ds_old = ds
+            fn_old = fn
+            fs_old = fs
+        work[p] += total
+
+
+@njit(cache=True)
+def trapezoid_work(dn0, ds0, fn0, fs0, pn0, dn1, ds1, fn1, fs1, pn1, work):
+    """Trapezoidal work of every point from state 0 to 1 (split at a sign change of the
+    elastic normal deformation, as kernels.spring_forces)."""
+    for p in range(len(dn0)):
+        if (dn0[p] - pn0[p]) * (dn1[p] - pn1[p]) < 0.0:
+            work[p] = 0.5 * fn0[p] * (pn0[p] - dn0[p]) + 0.5 * fn1[p] * (dn1[p] - pn0[p])
+        else:
+            work[p] = 0.5 * (fn0[p] + fn1[p]) * (dn1[p] - dn0[p])
+        work[p] += 0.5 * (fs0[p] + fs1[p]) * (ds1[p] - ds0[p])

@@ -1,0 +1,85 @@
+"""The mutable state of a run, shared by both solution methods, and what one increment
+of either method reports."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .network import Network
+
+
+class SolverError(RuntimeError):
+    """The run cannot give a trustworthy result; the message says why."""
+
+
+@dataclass
+class IncrementOutcome:
+    """What a method reports for one load increment.
+
+    advanced: the state moved to the increment's end (the explicit method always moves,
+    converged or not; the implicit one only when it converged)."""
+
+    converged: bool
+    advanced: bool
+    iterations: int          # relaxation steps (explicit) or Newton iterations (implicit)
+    evaluations: int         # passes over all springs
+    residual_ratio: float
+    linear_iterations: int = 0
+    factorizations: int = 0
+
+
+@dataclass
+class SolverState:
+    """All mutable arrays of a run (struct of arrays, allocated once)."""
+
+    displacement: np.ndarray
+    velocity: np.ndarray
+    body_force: np.ndarray
+    opening: np.ndarray
+    plastic_n: np.ndarray
+    plastic_s: np.ndarray
+    failed: np.ndarray
+    force_n: np.ndarray
+    force_s: np.ndarray
+    delta_n: np.ndarray
+    delta_s: np.ndarray
+    edge_force: np.ndarray
+    spring_work: np.ndarray
+    residual_sq: np.ndarray
+    damping_work: np.ndarray
+    kinetic: np.ndarray
+    algorithmic_work: np.ndarray   # (n_springs,) what the implicit method dissipates
+    external_work: np.ndarray = field(default_factory=lambda: np.zeros(1))
+    active: np.ndarray = field(default_factory=lambda: np.ones(0, np.uint8))
+
+    @classmethod
+    def zeros(cls, network: Network) -> "SolverState":
+        nb, ns, ne = network.n_bodies, network.n_springs, network.n_edges
+        return cls(
+            displacement=np.zeros((nb, 3)), velocity=np.zeros((nb, 3)),
+            body_force=np.zeros((nb, 3)), opening=np.zeros(ns), plastic_n=np.zeros(ns),
+            plastic_s=np.zeros(ns), failed=np.zeros(ns, np.int8), force_n=np.zeros(ns),
+            force_s=np.zeros(ns), delta_n=np.zeros(ns), delta_s=np.zeros(ns),
+            edge_force=np.zeros((ne, 4)), spring_work=np.zeros(ns),
+            residual_sq=np.zeros(nb), damping_work=np.zeros(nb), kinetic=np.zeros(nb),
+            algorithmic_work=np.zeros(ns), active=np.ones(nb, np.uint8))
+
+    # --- energies (N·mm) ----------------------------------------------------------------
+    def stored_energy(self) -> float:
+        return float(np.sum(0.5 * self.force_n * (self.delta_n - self.plastic_n)
+                            + 0.5 * self.force_s * (self.delta_s - self.plastic_s)))
+
+    def energies(self) -> dict[str, float]:
+        stored = self.stored_energy()
+        work = float(np.sum(self.spring_work))
+        return {
+            "external_work": float(self.external_work[0]),
+            "elastic_energy": stored,
+            "dissipated_energy": work - stored,
+            "kinetic_energy": float(np.sum(self.kinetic)),
+            # numerical dissipation: local damping (explicit), the difference between the
+            # trapezoidal and the path work of the springs (implicit)
+            "damping_energy": float(np.sum(self.damping_work) + np.sum(self.algorithmic_work)),
+        }
