@@ -216,10 +216,10 @@ class Loading(_Model):
 class Solver(_Model):
     method: Literal["implicit", "explicit"] = Field(
         "explicit",
-        description="How each load increment is brought to equilibrium: 'implicit' "
-                    "(Newton iteration on the sparse stiffness; residual_tolerance) or "
-                    "'explicit' (dynamic relaxation, paper §4; tolerance, damping, "
-                    "time_step_safety).")
+        description="How each load increment is brought to equilibrium: 'explicit' "
+                    "(dynamic relaxation, paper §4; tolerance, damping, time_step_safety) "
+                    "or 'implicit' (experimental: Newton iteration on the sparse stiffness; "
+                    "residual_tolerance; not yet faster, see docs/BENCHMARKS.md).")
     residual_tolerance: float = Field(
         1e-6, gt=0, le=0.1,
         description="Implicit: converged when the out-of-balance norm is below this "

@@ -131,3 +131,29 @@ class ExplicitMethod:
         check_status(status, self.total_steps, self.timestep)
         return IncrementOutcome(converged=status == kernels.STATUS_CONVERGED, advanced=True,
                                 iterations=steps, evaluations=steps, residual_ratio=ratio)
+
+    def settle_from(self, displacement: np.ndarray, plate_step: float, reaction: float,
+                    reaction_floor: float) -> IncrementOutcome:
+        """Relax from a given position of all bodies (the plate already at the increment's
+        end), the springs' history starting from the state's: for an increment the
+        implicit method brought close to balance but could not finish (dynamic relaxation
+        follows the springs through the kinks where Newton cycles).
+
+        reaction: the plate reaction at `displacement` with the state's history; the plate
+        work of the jump is booked trapezoidally, as the springs' work of the first step.
+        """
+        s = self.state
+        top = self.network.top_plate
+        s.external_work[0] += 0.5 * (s.body_force[top, 1] + reaction) * plate_step
+        s.displacement[:] = displacement
+        s.velocity[:] = 0.0
+        s.kinetic[:] = 0.0
+        steps, status, ratio = relax(
+            self.network, s, self.timestep, max_steps=self.solver.max_iterations,
+            tolerance=self.solver.tolerance, reaction_floor=reaction_floor,
+            check_every=self.solver.check_every, damping=self.solver.damping,
+            skip_balanced=self.solver.skip_balanced)
+        self.total_steps += steps
+        check_status(status, self.total_steps, self.timestep)
+        return IncrementOutcome(converged=status == kernels.STATUS_CONVERGED, advanced=True,
+                                iterations=steps, evaluations=steps, residual_ratio=ratio)

@@ -19,8 +19,8 @@ Each Newton iteration
 Converged when ‖r‖ ≤ residual_tolerance · max(|plate reaction|, reaction floor) — the
 explicit solver's measure, far tighter — and the energy of the last correction |δ·r| is
 below energy_tolerance × the increment's external work. An increment that does not
-converge is reported so; the driver cuts it and, as a last resort, settles it with the
-explicit method.
+converge is reported so, with its best iterate; the driver cuts it and, as a last resort,
+has the explicit method relax it from that iterate (ExplicitMethod.settle_from).
 
 Energy: the springs' work over an accepted increment is booked along the straight path
 between the two states (PATH_SUBSTEPS sub-steps, history following the path); the
@@ -44,21 +44,21 @@ from .state import IncrementOutcome, SolverState
 
 #: Lower bound of the preconditioner's slopes, as a fraction of the elastic ones.
 PRECONDITIONER_FLOOR = 0.02
-#: Relative residual GMRES aims at in each Newton step.
-KRYLOV_TOLERANCE = 1e-4
+#: Relative residual GMRES aims at in each Newton step (inexact Newton: a looser linear
+#: solve costs more Newton iterations but fewer GMRES ones; 1e-2 was the cheapest of
+#: 1e-2, 1e-3, 1e-4 on C2, see docs/BENCHMARKS.md).
+KRYLOV_TOLERANCE = 1e-2
 MAX_KRYLOV_ITERATIONS = 60
-#: Line-search halvings before the iteration gives up on the direction.
+#: GMRES iterations above which the preconditioner is refactorized (once per increment).
+REFACTOR_AFTER = 20
+#: Line-search halvings before the step is taken as it is.
 MAX_BACKTRACKS = 6
+#: Newton iterations per attempt, and the window over which the residual must at least
+#: halve; an increment that fails is finished by the explicit method from the best iterate.
+NEWTON_ITERATIONS = 12
+STALL_WINDOW = 4
+#: Sub-steps of the path work of an accepted increment.
 PATH_SUBSTEPS = 8
-#: Newton iterations over which the residual must at least halve, else the increment goes
-#: on by preconditioned relaxation (`_relax`).
-STALL_WINDOW = 3
-NEWTON_ITERATIONS = 10
-#: Heavy-ball coefficient of the preconditioned relaxation.
-RELAX_MOMENTUM = 0.8
-#: Fraction of the preconditioned step taken (P omits the friction coupling, so P⁻¹K can
-#: reach 2 and a full step would overshoot).
-RELAX_STEP = 0.5
 
 
 @dataclass
@@ -71,6 +71,8 @@ class _Work:
     factorizations: int = 0
     refactored: bool = False
     ratio: float = math.inf
+    best_ratio: float = math.inf
+    best: tuple | None = None
 
 
 class ImplicitMethod:
@@ -153,34 +155,45 @@ class ImplicitMethod:
         residual = self._evaluate_counted(trial, want_tangent=True)
         self._external = abs(0.5 * (s.body_force[top, 1] + self.body_force[top, 1]) * plate_step)
         converged, trial, residual = self._newton(trial, residual)
-        if not converged:
-            converged, trial, residual = self._relax(trial, residual)
         w = self._work
         if converged:
             self._commit(trial, start, plate_step)
+            return IncrementOutcome(True, True, w.iterations, w.evaluations, w.ratio,
+                                    w.linear_iterations, w.factorizations)
         # not converged: the trial arrays are dropped, the state stays at the start
-        return IncrementOutcome(converged, converged, w.iterations, w.evaluations, w.ratio,
-                                w.linear_iterations, w.factorizations)
+        best, reaction = w.best if w.best is not None else (trial, 0.0)
+        return IncrementOutcome(False, False, w.iterations, w.evaluations, w.ratio,
+                                w.linear_iterations, w.factorizations,
+                                best_displacement=best, best_reaction=reaction)
 
     def _evaluate_counted(self, displacement, want_tangent):
         self._work.evaluations += 1
         return self._evaluate(displacement, want_tangent)
 
-    def _converged(self, residual: np.ndarray, correction_energy: float) -> bool:
-        scale = max(abs(self.body_force[self.network.top_plate, 1]), self._floor, 1e-300)
+    def _converged(self, residual: np.ndarray, correction_energy: float,
+                   displacement: np.ndarray | None = None) -> bool:
+        reaction = self.body_force[self.network.top_plate, 1]
+        scale = max(abs(reaction), self._floor, 1e-300)
         self._work.ratio = self._norm(residual) / scale
+        if displacement is not None and self._work.ratio < self._work.best_ratio:
+            self._work.best_ratio = self._work.ratio
+            self._work.best = (displacement, reaction)
         return (self._work.ratio <= self.residual_tolerance
                 and correction_energy <= self.energy_tolerance * max(self._external, 1e-300))
 
     def _newton(self, trial, residual):
-        """Newton–Krylov with a backtracking line search; gives up when the residual stops
-        falling (springs switching branches back and forth)."""
+        """Newton–Krylov with a backtracking line search. The laws are piecewise linear,
+        so Newton is exact once every spring is on the branch it ends on; near a kink a
+        spring's tangent can send it across the kink and back (the full step rejected,
+        the line search keeping it there): the iteration gives up once the residual has
+        not halved over STALL_WINDOW iterations."""
         w = self._work
+        n_cells = self.network.n_cells
         norm = self._norm(residual)
         energy = math.inf
         history: list[float] = []
         for _ in range(NEWTON_ITERATIONS):
-            if self._converged(residual, energy):
+            if self._converged(residual, energy, trial):
                 return True, trial, residual
             if not math.isfinite(norm):
                 return False, trial, residual
@@ -195,7 +208,8 @@ class ImplicitMethod:
             krylov = gmres(tangent, residual, self.factor.solve, tolerance=KRYLOV_TOLERANCE,
                            max_iterations=MAX_KRYLOV_ITERATIONS)
             w.linear_iterations += krylov.iterations
-            if krylov.relative_residual > 0.5 and not w.refactored:
+            if (krylov.relative_residual > 0.5 or krylov.iterations > REFACTOR_AFTER) \
+                    and not w.refactored:
                 # the factor no longer resembles the tangent: refresh it (once per increment)
                 self._refactor()
                 w.factorizations += 1
@@ -207,7 +221,7 @@ class ImplicitMethod:
             alpha = 1.0
             for _ in range(MAX_BACKTRACKS + 1):
                 candidate = trial.copy()
-                candidate[: self.network.n_cells] += alpha * step
+                candidate[:n_cells] += alpha * step
                 candidate_residual = self._evaluate_counted(candidate, want_tangent=True)
                 candidate_norm = self._norm(candidate_residual)
                 if candidate_norm < (1.0 - 1e-4 * alpha) * norm:
@@ -215,37 +229,7 @@ class ImplicitMethod:
                 alpha *= 0.5
             energy = abs(alpha * dot(krylov.solution, residual))
             trial, residual, norm = candidate, candidate_residual, candidate_norm
-        return self._converged(residual, energy), trial, residual
-
-    def _relax(self, trial, residual):
-        """Modified Newton with momentum: steps P⁻¹r with the SPD factor P, accelerated by
-        a heavy ball whose velocity is zeroed whenever it runs against the forces (as
-        kinetic damping does in dynamic relaxation). Slower than Newton, but it settles
-        the non-smooth spring laws where Newton cycles between their branches."""
-        w = self._work
-        n_cells = self.network.n_cells
-        if not w.refactored:
-            self._refactor()
-            w.factorizations += 1
-            w.refactored = True
-        velocity = np.zeros_like(residual)
-        energy = math.inf
-        for _ in range(self.max_iterations):
-            if self._converged(residual, energy):
-                return True, trial, residual
-            if not math.isfinite(self._work.ratio):
-                break
-            w.iterations += 1
-            step = self.factor.solve(residual)
-            w.linear_iterations += 1
-            if dot(velocity, residual) < 0.0:
-                velocity[:] = 0.0
-            velocity = RELAX_MOMENTUM * velocity + RELAX_STEP * step
-            trial = trial.copy()
-            trial[:n_cells] += velocity.reshape(-1, 3)
-            energy = abs(dot(velocity, residual))
-            residual = self._evaluate_counted(trial, want_tangent=False)
-        return self._converged(residual, energy), trial, residual
+        return self._converged(residual, energy, trial), trial, residual
 
     def _commit(self, displacement: np.ndarray, start: np.ndarray, plate_step: float) -> None:
         n, s, t = self.network, self.state, self.trial

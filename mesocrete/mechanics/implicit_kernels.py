@@ -6,9 +6,13 @@ accepted), and the Newton iteration needs each spring's tangent at that trial po
 
   * `trial_forces` (parallel over edges): forces, trial history and, if asked, the 2×2
     tangent of every integration point. The tangent is the one-sided difference of
-    `laws.spring_law` itself in the +δn and +δs directions, from the committed history:
-    the laws are piecewise linear, so away from a kink it is their exact slope (the
-    consistent tangent of the return mapping), and no law is written twice.
+    `laws.spring_law` itself, from the committed history: the laws are piecewise linear,
+    so away from a kink it is their exact slope (the consistent tangent of the return
+    mapping), and no law is written twice. Both sides are taken, and at a kink the side
+    with the stiffer diagonal wins (a plate contact just touching, a spring at its
+    tensile peak or its compressive yield: the elastic branch, as an elastic predictor
+    would choose); a one-sided choice left unloaded contacts with no stiffness, and the
+    first Newton step of every run flew off by 10⁴.
   * `gather_forces` (parallel over bodies): each body sums its edges in the fixed CSR
     order of the explicit solver, so results do not depend on the thread count.
   * `stiffness_values` (parallel over edges): the global stiffness contribution of every
@@ -74,18 +78,23 @@ def trial_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks,
             if want_tangent:
                 scale = abs(dn) + abs(ds) + tensile_force[e] / kn[e] + 1e-9
                 h = TANGENT_STEP * scale
-                fn1, fs1, _, _, _, _ = spring_law(
-                    dn + h, ds, kind, kn[e], ks[e], tensile_force[e], yield_deformation[e],
-                    cohesion[e], tan_friction[e], tan_residual[e], crack_width_max,
-                    slip_max, opening[p], plastic_n[p], plastic_s[p], failed[p])
-                fn2, fs2, _, _, _, _ = spring_law(
-                    dn, ds + h, kind, kn[e], ks[e], tensile_force[e], yield_deformation[e],
-                    cohesion[e], tan_friction[e], tan_residual[e], crack_width_max,
-                    slip_max, opening[p], plastic_n[p], plastic_s[p], failed[p])
-                tangent[p, 0] = (fn1 - fn) / h
-                tangent[p, 1] = (fn2 - fn) / h
-                tangent[p, 2] = (fs1 - fs) / h
-                tangent[p, 3] = (fs2 - fs) / h
+                for column in range(2):
+                    best_diagonal = -1e300
+                    for side in (-1.0, 1.0):
+                        step_n = side * h if column == 0 else 0.0
+                        step_s = side * h if column == 1 else 0.0
+                        fn1, fs1, _, _, _, _ = spring_law(
+                            dn + step_n, ds + step_s, kind, kn[e], ks[e], tensile_force[e],
+                            yield_deformation[e], cohesion[e], tan_friction[e],
+                            tan_residual[e], crack_width_max, slip_max, opening[p],
+                            plastic_n[p], plastic_s[p], failed[p])
+                        slope_n = (fn1 - fn) / (side * h)
+                        slope_s = (fs1 - fs) / (side * h)
+                        diagonal = slope_n if column == 0 else slope_s
+                        if diagonal > best_diagonal:
+                            best_diagonal = diagonal
+                            tangent[p, column] = slope_n
+                            tangent[p, 2 + column] = slope_s
             force_n[p] = fn
             force_s[p] = fs
             delta_n[p] = dn

@@ -47,6 +47,9 @@ MIN_INCREMENTS_FOR_CONVERGENCE_CHECK = 5
 #: Implicit increments that took more Newton iterations than this do not let the next
 #: increment grow.
 HARD_NEWTON_ITERATIONS = 8
+#: Times one implicit increment is halved before the explicit method finishes it (C3 to
+#: the peak: 0 cuts 6 000 spring passes, 2 cuts 7 600; see docs/BENCHMARKS.md).
+MAX_CUTS = 1
 
 ProgressCallback = Callable[[dict], None]
 FrameCallback = Callable[[Frame], None]
@@ -179,6 +182,7 @@ def _solve(mesh, network, spec, on_progress, on_frame) -> SolveOutput:
     previous_stress = 0.0
     fraction = 0.0
     ratio = 0.0
+    cuts = 0
     started = time.perf_counter()
 
     while True:
@@ -186,17 +190,20 @@ def _solve(mesh, network, spec, on_progress, on_frame) -> SolveOutput:
         outcome = method.advance(increment * height, floor)
         counters.add(outcome, method.name)
         if not outcome.advanced:
-            if increment > loading.min_strain_increment:
+            if cuts < MAX_CUTS and increment > loading.min_strain_increment:
                 # cut the increment and try again from the same converged state
                 increment = max(increment * 0.5, loading.min_strain_increment)
                 counters.increment_cuts += 1
+                cuts += 1
                 continue
             if explicit is None:
                 explicit = ExplicitMethod(network, spec, state)
-            outcome = explicit.advance(increment * height, floor)
+            outcome = explicit.settle_from(outcome.best_displacement, increment * height,
+                                           outcome.best_reaction, floor)
             counters.add(outcome, explicit.name)
             counters.explicit_fallbacks.append(len(rows))
             method.forget_predictor()
+        cuts = 0
         if not outcome.converged:
             counters.unconverged += 1
         ratio = outcome.residual_ratio

@@ -28,6 +28,10 @@ class IncrementOutcome:
     residual_ratio: float
     linear_iterations: int = 0
     factorizations: int = 0
+    #: implicit, not converged: the iterate with the smallest out-of-balance norm (all
+    #: bodies, plates at the increment's end) and the plate reaction there
+    best_displacement: np.ndarray | None = None
+    best_reaction: float = 0.0
 
 
 @dataclass
