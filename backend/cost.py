@@ -5,9 +5,11 @@ Model: springs ≈ 2 integration points × 3 facets per cell; load increments fr
 strain the run must reach (the solver's stop rule, ``stop_rule.expected_final_strain``)
 at ``strain_increment``, plus as many again at ``min_strain_increment`` over the last
 part of the path where springs crack. Passes over all springs per increment: explicit, a
-quarter of ``solver.max_iterations`` (at most 2 000); implicit, a quarter of
-``solver.max_newton_iterations`` (at most 400) iterations, each a spring pass plus a
-preconditioned solve, counted as IMPLICIT_SOLVE_PASSES passes. Seconds = spring updates
+quarter of ``solver.max_iterations`` (at most 2 000); implicit, ``max_newton_iterations``
+Newton iterations of IMPLICIT_PASSES_PER_NEWTON passes each (a spring evaluation and
+about 15 preconditioned GMRES iterations) plus, for the half of the increments the
+explicit method finishes, IMPLICIT_FALLBACK_PASSES relaxation steps (C2, 2 mm cells,
+measured: docs/BENCHMARKS.md). Seconds = spring updates
 / Settings.spring_updates_per_s. The timeout is 4× that plus two minutes, clamped to
 [job_timeout_min_s, job_timeout_max_s].
 """
@@ -20,10 +22,9 @@ from mesocrete.mechanics.stop_rule import expected_final_strain
 from mesocrete.spec import SpecimenSpec
 
 _SPRINGS_PER_CELL = 6
-_ITERATIONS_CAP = {"explicit": 2000, "implicit": 400}
-#: A preconditioned sparse solve costs about as much as this many passes over the springs
-#: (shared notes/implicit-solver-costs.md: one CHOLMOD solve of C1 ≈ 6 explicit steps).
-IMPLICIT_SOLVE_PASSES = 6
+_ITERATIONS_CAP = 2000
+IMPLICIT_PASSES_PER_NEWTON = 25
+IMPLICIT_FALLBACK_PASSES = 500
 
 
 @dataclass(frozen=True)
@@ -44,10 +45,10 @@ def estimate_cost(spec: SpecimenSpec, *, spring_updates_per_s: float,
         increments += 0.25 * target / loading.min_strain_increment
     solver = spec.solver
     if solver.method == "implicit":
-        iterations = (min(solver.max_newton_iterations / 4, _ITERATIONS_CAP["implicit"])
-                      * (1 + IMPLICIT_SOLVE_PASSES))
+        iterations = (solver.max_newton_iterations * IMPLICIT_PASSES_PER_NEWTON
+                      + 0.5 * IMPLICIT_FALLBACK_PASSES)
     else:
-        iterations = min(solver.max_iterations / 4, _ITERATIONS_CAP["explicit"])
+        iterations = min(solver.max_iterations / 4, _ITERATIONS_CAP)
     updates = _SPRINGS_PER_CELL * cells * increments * iterations
     seconds = 2.0 + updates / spring_updates_per_s
     timeout = int(min(max(4 * seconds + 120, timeout_min_s), timeout_max_s))

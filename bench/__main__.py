@@ -3,7 +3,7 @@
     .venv/bin/python -m bench [--quick] [--only mesh,solver,...] [--markdown] [--json PATH]
 
 Sections (module): mesh (bench_mesh), solver (bench_solver), compile (bench_compile),
-runs (bench_runs), stability (bench_stability), api (bench_api), viewer
+runs (bench_runs), methods (bench_methods: explicit against implicit), stability (bench_stability), api (bench_api), viewer
 (bench_viewer). --quick: the 48 000-cell solver mesh, the C1 and C5 full runs, the slow
 stability cases and the 20 000-cell viewer run are skipped, the API runs fewer requests.
 Each section that fails prints a row with its error instead of stopping the table.
@@ -59,6 +59,11 @@ def compile_rows(quick: bool) -> list[Row]:
 def run_rows(quick: bool) -> list[Row]:
     from bench import bench_runs
     return bench_runs.rows(quick)
+
+
+def method_rows(quick: bool) -> list[Row]:
+    from bench import bench_methods
+    return bench_methods.rows(quick)
 
 
 def stability_rows(quick: bool) -> list[Row]:
@@ -120,7 +125,7 @@ def viewer_rows(quick: bool) -> list[Row]:
 
 
 SECTIONS = {"mesh": mesh_rows, "solver": solver_rows, "compile": compile_rows,
-            "runs": run_rows, "stability": stability_rows, "api": api_rows,
+            "runs": run_rows, "methods": method_rows, "stability": stability_rows, "api": api_rows,
             "viewer": viewer_rows}
 
 

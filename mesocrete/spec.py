@@ -230,10 +230,15 @@ class Solver(_Model):
         description="Implicit: converged only when the energy of the last correction is "
                     "below this fraction of the increment's external work (-).")
     max_newton_iterations: int = Field(
-        400, ge=2, le=100_000,
-        description="Implicit: iterations in one increment (Newton, then preconditioned "
-                    "relaxation where Newton stalls) before it is cut in half; at the "
-                    "smallest increment it is settled by the explicit method.")
+        8, ge=2, le=1000,
+        description="Implicit: most Newton iterations of one attempt at an increment "
+                    "(an attempt also ends when the residual stops falling).")
+    max_increment_cuts: int = Field(
+        0, ge=0, le=10,
+        description="Implicit: times an increment that does not converge is halved and "
+                    "tried again before the explicit method finishes it from the best "
+                    "iterate (-). 0 by default: on C2 and C3 the cut increments fail about "
+                    "as often and cost more (docs/BENCHMARKS.md).")
     time_step_safety: float = Field(
         0.9, gt=0, le=1.5,
         description="Time step as a fraction of the computed stable limit (-). Values "

@@ -133,7 +133,7 @@ class ExplicitMethod:
                                 iterations=steps, evaluations=steps, residual_ratio=ratio)
 
     def settle_from(self, displacement: np.ndarray, plate_step: float, reaction: float,
-                    reaction_floor: float) -> IncrementOutcome:
+                    reaction_floor: float, tolerance: float) -> IncrementOutcome:
         """Relax from a given position of all bodies (the plate already at the increment's
         end), the springs' history starting from the state's: for an increment the
         implicit method brought close to balance but could not finish (dynamic relaxation
@@ -150,7 +150,7 @@ class ExplicitMethod:
         s.kinetic[:] = 0.0
         steps, status, ratio = relax(
             self.network, s, self.timestep, max_steps=self.solver.max_iterations,
-            tolerance=self.solver.tolerance, reaction_floor=reaction_floor,
+            tolerance=tolerance, reaction_floor=reaction_floor,
             check_every=self.solver.check_every, damping=self.solver.damping,
             skip_balanced=self.solver.skip_balanced)
         self.total_steps += steps

@@ -53,10 +53,10 @@ MAX_KRYLOV_ITERATIONS = 60
 REFACTOR_AFTER = 20
 #: Line-search halvings before the step is taken as it is.
 MAX_BACKTRACKS = 6
-#: Newton iterations per attempt, and the window over which the residual must at least
-#: halve; an increment that fails is finished by the explicit method from the best iterate.
-NEWTON_ITERATIONS = 12
-STALL_WINDOW = 4
+#: Newton iterations over which the residual must at least halve, or the attempt ends
+#: (solver.max_newton_iterations bounds it too); an increment that fails is finished by the
+#: explicit method from the best iterate.
+STALL_WINDOW = 3
 #: Sub-steps of the path work of an accepted increment.
 PATH_SUBSTEPS = 8
 
@@ -192,7 +192,7 @@ class ImplicitMethod:
         norm = self._norm(residual)
         energy = math.inf
         history: list[float] = []
-        for _ in range(NEWTON_ITERATIONS):
+        for _ in range(self.max_iterations):
             if self._converged(residual, energy, trial):
                 return True, trial, residual
             if not math.isfinite(norm):

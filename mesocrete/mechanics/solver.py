@@ -47,9 +47,11 @@ MIN_INCREMENTS_FOR_CONVERGENCE_CHECK = 5
 #: Implicit increments that took more Newton iterations than this do not let the next
 #: increment grow.
 HARD_NEWTON_ITERATIONS = 8
-#: Times one implicit increment is halved before the explicit method finishes it (C3 to
-#: the peak: 0 cuts 6 000 spring passes, 2 cuts 7 600; see docs/BENCHMARKS.md).
-MAX_CUTS = 1
+#: Increments the explicit method finishes for the implicit one relax to this multiple of
+#: solver.residual_tolerance (at most solver.tolerance): dynamic relaxation reaches 1e-6
+#: only slowly, but the implicit tolerance must still govern them, or tightening it would
+#: not tighten the curve.
+FALLBACK_TOLERANCE_FACTOR = 100.0
 
 ProgressCallback = Callable[[dict], None]
 FrameCallback = Callable[[Frame], None]
@@ -190,7 +192,7 @@ def _solve(mesh, network, spec, on_progress, on_frame) -> SolveOutput:
         outcome = method.advance(increment * height, floor)
         counters.add(outcome, method.name)
         if not outcome.advanced:
-            if cuts < MAX_CUTS and increment > loading.min_strain_increment:
+            if cuts < solver.max_increment_cuts and increment > loading.min_strain_increment:
                 # cut the increment and try again from the same converged state
                 increment = max(increment * 0.5, loading.min_strain_increment)
                 counters.increment_cuts += 1
@@ -198,8 +200,10 @@ def _solve(mesh, network, spec, on_progress, on_frame) -> SolveOutput:
                 continue
             if explicit is None:
                 explicit = ExplicitMethod(network, spec, state)
-            outcome = explicit.settle_from(outcome.best_displacement, increment * height,
-                                           outcome.best_reaction, floor)
+            outcome = explicit.settle_from(
+                outcome.best_displacement, increment * height, outcome.best_reaction, floor,
+                tolerance=min(solver.tolerance,
+                              FALLBACK_TOLERANCE_FACTOR * solver.residual_tolerance))
             counters.add(outcome, explicit.name)
             counters.explicit_fallbacks.append(len(rows))
             method.forget_predictor()

@@ -20,7 +20,9 @@ Time: every run records its measured wall time (and the share of it up to where 
 'modulus' or 'peak' run would stop), but on a shared machine identical work was measured
 up to 2× apart, so runs are ranked by their work: time_<question>_s = setup time (mesh,
 network, time step) + spring updates up to that question / the median solver rate of
-the study. The measured times are kept beside it (measured_time_<question>_s).
+the study. The measured times are kept beside it (measured_time_<question>_s). Work
+does not compare across methods (an implicit iteration is a spring pass plus a sparse
+solve), so runs of the implicit method are ranked by their measured time.
 """
 
 from __future__ import annotations
@@ -71,6 +73,7 @@ def _row(point: StudyPoint, result) -> dict:
         "strain_increment": setting(point.spec, "strain_increment"),
         "tolerance": setting(point.spec, "tolerance"),
         "time_step_safety": setting(point.spec, "time_step_safety"),
+        "method": s["method"],
         "n_cells": s["n_cells"], "n_springs": s["n_springs"], "steps": s["steps"],
         "spring_updates": updates,
         "n_increments": s["n_increments"], "unconverged_increments": s["unconverged_increments"],
@@ -131,11 +134,16 @@ def add_time_estimates(rows: list[dict]) -> float:
     measured 2× apart under load), so the study ranks by work and states it in seconds
     at one rate; the measured times stay in measured_time_<question>_s."""
     ok = [r for r in rows if r["status"] == "ok"]
-    rate = float(np.median([r["spring_updates"] / max(r["solve_time_s"], 1e-9) for r in ok]))
+    explicit = [r for r in ok if r.get("method", "explicit") == "explicit"] or ok
+    rate = float(np.median([r["spring_updates"] / max(r["solve_time_s"], 1e-9)
+                            for r in explicit]))
     for r in ok:
         r["rate_updates_per_s"] = rate
         for q in metrics.QUESTIONS:
-            r[_time_key(q)] = r["setup_time_s"] + r[f"updates_{q}"] / rate
+            if r.get("method", "explicit") == "explicit":
+                r[_time_key(q)] = r["setup_time_s"] + r[f"updates_{q}"] / rate
+            else:
+                r[_time_key(q)] = r[f"measured_time_{q}_s"]
     return rate
 
 

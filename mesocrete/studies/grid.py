@@ -14,6 +14,10 @@ fits any specimen):
 
 `quick` keeps three levels per factor (coarser, spec, finer).
 
+The other solution method (solver.method) is run too, at the spec's own settings and with
+its tolerance 100× tighter ("method" points), so that both methods stand on one Pareto
+plot against the same solver reference (the explicit method at its finest settings).
+
 References (errors are measured against them):
   * solver reference: the spec's mesh with the finest level of every solver factor
     (strain_increment, tolerance, time_step_safety) at once. The solver axes are measured
@@ -169,6 +173,25 @@ def _label(factor: str, value: float) -> str:
     return f"{factor}={value:.4g}{unit}"
 
 
+#: How much the "method" points tighten the other method's own tolerance.
+METHOD_TOLERANCE_FACTOR = 0.01
+
+
+def method_points(base: SpecimenSpec) -> list[StudyPoint]:
+    """The other solution method at the spec's settings and with its tolerance tighter.
+    The solver reference is always explicit (its finest settings)."""
+    other = "implicit" if base.solver.method == "explicit" else "explicit"
+    field_name = "residual_tolerance" if other == "implicit" else "tolerance"
+    data = base.model_dump(mode="json")
+    data["solver"]["method"] = other
+    as_is = SpecimenSpec.model_validate(data)
+    data["solver"][field_name] = getattr(as_is.solver, field_name) * METHOD_TOLERANCE_FACTOR
+    tighter = SpecimenSpec.model_validate(data)
+    return [StudyPoint(f"method={other}", "method", None, as_is, ("method",)),
+            StudyPoint(f"method={other}, {field_name}×{METHOD_TOLERANCE_FACTOR:g}", "method",
+                       None, tighter, ("method",))]
+
+
 def convergence_grid(spec: SpecimenSpec, quick: bool = False) -> ConvergenceGrid:
     """The study plan for one specimen: the default run, one-at-a-time variations of each
     factor, the solver reference and the mesh reference (see the module docstring).
@@ -209,6 +232,8 @@ def convergence_grid(spec: SpecimenSpec, quick: bool = False) -> ConvergenceGrid
             points.append(StudyPoint(f"reference with {_label(factor, own)}", "relaxed", own,
                                      with_setting(reference, factor, own),
                                      ("relaxed reference",)))
+    for point in method_points(base):
+        points.append(point)
     if not any("mesh reference" in p.roles for p in points):
         # the cell size cannot be refined (cell limit): the default is its own reference
         points[0] = StudyPoint("default", None, None, base, ("default", "mesh reference"))

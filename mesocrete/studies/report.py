@@ -29,10 +29,10 @@ CSV_COLUMNS = (
 FACTOR_NAMES = {"": "default / reference", "cell_size": "cell size",
                 "strain_increment": "load increment", "tolerance": "relaxation tolerance",
                 "time_step_safety": "time-step safety", "verification": "combined (verification)",
-                "relaxed": "reference, one factor relaxed"}
+                "relaxed": "reference, one factor relaxed", "method": "other method"}
 FACTOR_COLORS = {"": "#111111", "cell_size": "#1f77b4", "strain_increment": "#ff7f0e",
                  "tolerance": "#2ca02c", "time_step_safety": "#9467bd",
-                 "verification": "#d62728", "relaxed": "#8c564b"}
+                 "verification": "#d62728", "relaxed": "#8c564b", "method": "#e377c2"}
 QUESTION_TITLES = {"modulus": "modulus: initial-modulus error vs time to the modulus",
                    "peak": "peak: strength error vs time to the peak",
                    "full": "full: curve L2 error vs time of the full run"}
@@ -181,7 +181,7 @@ def figure(result: StudyResult):
                            horizontal_spacing=0.07)
     symbols = {"": "star", "cell_size": "square", "strain_increment": "circle",
                "tolerance": "diamond", "time_step_safety": "triangle-up",
-               "verification": "x", "relaxed": "star-open"}
+               "verification": "x", "relaxed": "star-open", "method": "hexagon"}
     colors = FACTOR_COLORS
     rows = [r for r in result.rows if r["status"] == "ok"]
     for column, question in enumerate(metrics.QUESTIONS, start=1):

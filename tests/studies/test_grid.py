@@ -64,9 +64,22 @@ def test_relaxed_references_differ_from_the_reference_in_one_factor():
 
 def test_quick_grid_is_smaller():
     # default + 14 one-factor levels (the mesh reference among them) + the solver
-    # reference + 3 relaxed references: the full study costs about 20 runs of the spec.
+    # reference + 3 relaxed references + 2 runs of the other method: the full study
+    # costs about 20 runs of the spec.
     assert len(convergence_grid(preset("C2"), quick=True).points) < \
-        len(convergence_grid(preset("C2")).points) <= 19
+        len(convergence_grid(preset("C2")).points) <= 21
+
+
+def test_the_other_method_is_run_as_is_and_with_a_tighter_tolerance():
+    base = preset("C3")
+    points = [p for p in convergence_grid(base, quick=True).points if p.factor == "method"]
+    assert [p.spec.solver.method for p in points] == ["implicit", "implicit"]
+    assert points[0].spec.solver.residual_tolerance == base.solver.residual_tolerance
+    assert points[1].spec.solver.residual_tolerance == pytest.approx(
+        0.01 * base.solver.residual_tolerance)
+    # nothing else differs from the default run but the method
+    default = convergence_grid(base, quick=True).default.spec
+    assert all(_differences(p.spec, default) == [] for p in points)
 
 
 def test_increment_keeps_the_ratio_of_the_smallest_increment():

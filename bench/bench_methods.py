@@ -1,0 +1,53 @@
+"""The two solution methods side by side (issue 14): the same specimens run with
+solver.method 'explicit' and 'implicit' in one process, after warm_up (compile excluded).
+
+Per row: wall time (median of `repeats`), the ratio to the explicit run of the same
+specimen in this run, peak stress and strain at peak, passes over the springs, and for the
+implicit method its Newton/linear iterations, factorizations, cuts and the increments the
+explicit method had to settle.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+from bench.table import Row
+from mesocrete import preset
+from mesocrete.simulation import simulate, warm_up
+from mesocrete.spec import SpecimenSpec
+
+#: (label, preset, loading.deliver): small enough for `make bench` on 2 cores.
+CASES = (("C3 to the peak", "C3", "peak"), ("C2 to the peak", "C2", "peak"))
+
+
+def _spec(name: str, deliver: str, method: str) -> SpecimenSpec:
+    data = preset(name).model_dump(mode="json")
+    data["loading"]["deliver"] = deliver
+    data["solver"]["method"] = method
+    return SpecimenSpec.model_validate(data)
+
+
+def rows(quick: bool = False, repeats: int = 3) -> list[Row]:
+    warm_up()
+    out = []
+    for label, name, deliver in CASES[:1] if quick else CASES:
+        baseline = None
+        for method in ("explicit", "implicit"):
+            times, summary = [], {}
+            for _ in range(1 if quick else repeats):
+                started = time.perf_counter()
+                summary = simulate(_spec(name, deliver, method)).summary
+                times.append(time.perf_counter() - started)
+            wall = statistics.median(times)
+            baseline = wall if method == "explicit" else baseline
+            note = (f"peak {summary['peak_stress_mpa']:.3f} MPa at "
+                    f"{summary['strain_at_peak']:.6f}; {summary['steps']} spring passes")
+            if method == "implicit":
+                note += (f"; Newton {summary['newton_iterations']}, linear "
+                         f"{summary['linear_iterations']}, factorizations "
+                         f"{summary['factorizations']}, cuts {summary['increment_cuts']}, "
+                         f"explicit fallbacks {len(summary['explicit_fallback_increments'])}")
+            out.append(Row("methods", f"{label}, {method}", wall, "s", wall / baseline,
+                           note + f"; median of {len(times)}; ratio vs explicit, same run"))
+    return out
