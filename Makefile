@@ -19,12 +19,16 @@ install: $(STAMP)
 run: $(STAMP)
 	WORKERS=$(WORKERS) bash scripts/run.sh
 
-## The whole test suite.
+## The whole test suite; first starts Redis and PostgreSQL and installs Chromium where
+## missing (each script fails saying what is missing: no test is skipped).
 test: $(STAMP)
+	bash scripts/ensure-services.sh
+	bash scripts/ensure-chromium.sh
 	$(BIN)/python -m pytest -q
 
 ## Everything except the long physics runs and the browser.
 test-fast: $(STAMP)
+	bash scripts/ensure-services.sh
 	$(BIN)/python -m pytest -q -m "not slow and not browser"
 
 ## Benchmark table (see docs/BENCHMARKS.md).

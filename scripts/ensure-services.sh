@@ -1,25 +1,35 @@
 #!/usr/bin/env bash
-# Start PostgreSQL and Redis on this machine if they are not already answering.
-# (CI runs on a machine that normally starts both; this makes `.ci/run` self-sufficient.)
+# Start Redis (127.0.0.1:6379) and PostgreSQL (127.0.0.1:5432) on this machine if they are
+# not already answering (`make test` runs this first); installs redis-server when missing
+# and root. Exits 1, saying which one is missing, if either still does not answer.
 set -u
-if ! (exec 3<>/dev/tcp/127.0.0.1/6379) 2>/dev/null; then
-  if ! command -v redis-server >/dev/null && [ "$(id -u)" = 0 ]; then
-    apt-get update -qq && apt-get install -y -qq redis-server >/dev/null
+answers() { (exec 3<>"/dev/tcp/127.0.0.1/$1") 2>/dev/null; }
+wait_for() { for _ in $(seq 1 30); do answers "$1" && return 0; sleep 0.5; done; return 1; }
+
+if ! answers 6379; then
+  if ! command -v redis-server >/dev/null && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq redis-server >/dev/null
   fi
-  mkdir -p /var/lib/redis /var/log/redis
-  redis-server --daemonize yes --bind 127.0.0.1 -::1 --port 6379 --save "" --appendonly no \
-    --dir /var/lib/redis --logfile /var/log/redis/ci.log || echo "could not start redis-server" >&2
-fi
-if ! (exec 3<>/dev/tcp/127.0.0.1/5432) 2>/dev/null; then
-  if [ -d /etc/postgresql ]; then
-    pg_ctlcluster --skip-systemctl-redirect "$(ls /etc/postgresql | head -1)" main start \
-      || echo "could not start PostgreSQL" >&2
-  else
-    echo "PostgreSQL is not installed; PostgreSQL tests will be skipped" >&2
+  if command -v redis-server >/dev/null; then
+    mkdir -p /var/lib/redis /var/log/redis
+    redis-server --daemonize yes --bind 127.0.0.1 -::1 --port 6379 --save "" --appendonly no \
+      --dir /var/lib/redis --logfile /var/log/redis/ci.log
   fi
 fi
-for _ in $(seq 1 30); do
-  (exec 3<>/dev/tcp/127.0.0.1/6379) 2>/dev/null && break
-  sleep 0.5
-done
-exit 0
+if ! answers 5432 && [ -d /etc/postgresql ]; then
+  pg_ctlcluster --skip-systemctl-redirect "$(ls /etc/postgresql | head -1)" main start
+fi
+
+missing=0
+if ! wait_for 6379; then
+  echo "Redis does not answer on 127.0.0.1:6379 and could not be started" \
+       "(install redis-server, or start it yourself)" >&2
+  missing=1
+fi
+if ! wait_for 5432; then
+  echo "PostgreSQL does not answer on 127.0.0.1:5432 and could not be started" \
+       "(install a PostgreSQL cluster whose user postgres may connect from 127.0.0.1" \
+       "without a password, or set TEST_PG_ADMIN_URL)" >&2
+  missing=1
+fi
+exit "$missing"

@@ -1,10 +1,10 @@
 """Browser tests: Debian's Chromium (Playwright, sync API) against a REAL backend (uvicorn
 subprocess on a free loopback port, SQLite in a tmp dir) and REAL RQ workers
-(``python -m worker`` subprocesses) on Redis database 14 of 127.0.0.1:6379 (flushed
-before and after; no other database is touched).
+(``python -m worker`` subprocesses) on the tests' Redis database (``redis_url`` of
+tests/conftest.py, $TEST_REDIS_URL) with a queue of their own.
 
-Chromium: /usr/bin/chromium (``scripts/ensure-chromium.sh`` installs it); the tests skip
-when it is missing. Screenshots of every page go to $SCREENSHOT_DIR (default
+Chromium: /usr/bin/chromium (``make test`` installs it through
+``scripts/ensure-chromium.sh``); the tests fail, saying so, when it is missing. Screenshots of every page go to $SCREENSHOT_DIR (default
 build/screenshots, git-ignored, so a test run does not rewrite tracked files); refresh the
 committed ones with ``SCREENSHOT_DIR=docs/screenshots pytest -m browser tests/browser``.
 """
@@ -23,13 +23,12 @@ from pathlib import Path
 import httpx
 import pytest
 
-from ..network import free_port, reachable
+from ..network import free_port
 
 ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
                  "--disable-component-update", "--disable-sync"]
-REDIS_URL = os.environ.get("BROWSER_TEST_REDIS_URL", "redis://127.0.0.1:6379/14")
 SCREENSHOT_DIR = Path(os.environ.get("SCREENSHOT_DIR", ROOT / "build" / "screenshots"))
 N_WORKERS = 2
 
@@ -83,18 +82,12 @@ class LiveService:
 
 
 @pytest.fixture(scope="session")
-def live(tmp_path_factory) -> LiveService:
-    if not reachable("127.0.0.1", 6379):
-        pytest.skip("Redis is not reachable on 127.0.0.1:6379 (run scripts/ensure-services.sh)")
-    from redis import Redis
-
-    redis = Redis.from_url(REDIS_URL)
-    redis.flushdb()
+def live(tmp_path_factory, redis_url) -> LiveService:
     tmp = tmp_path_factory.mktemp("browser-service")
     port = free_port()
     env = {**os.environ,
            "DATABASE_URL": f"sqlite:///{tmp / 'archive.db'}",
-           "REDIS_URL": REDIS_URL,
+           "REDIS_URL": redis_url,
            "QUEUE_NAME": f"browser-{uuid.uuid4().hex[:8]}",
            "PROGRESS_INTERVAL_S": "0.2",
            "NUMBA_NUM_THREADS": "1",
@@ -139,8 +132,6 @@ def live(tmp_path_factory) -> LiveService:
                 process.kill()
                 process.wait()
             log.close()
-        redis.flushdb()
-        redis.close()
 
 
 @pytest.fixture(scope="session")
@@ -163,7 +154,8 @@ def finished_runs(live, large_run) -> list[str]:
 @pytest.fixture(scope="session")
 def browser():
     if not os.path.exists(CHROMIUM):
-        pytest.skip(f"{CHROMIUM} is missing (run scripts/ensure-chromium.sh)")
+        pytest.fail(f"{CHROMIUM} is missing: run `make test` (it installs Debian's chromium "
+                    "through scripts/ensure-chromium.sh) or install it yourself", pytrace=False)
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as playwright:

@@ -72,8 +72,8 @@ def test_bad_inputs_exit_2(tmp_path, capsys):
     assert "geometry.cell_size_mm" in capsys.readouterr().err
 
 
-@pytest.mark.skipif(not EXECUTABLE.exists(), reason="mesocrete not installed in this venv")
 def test_installed_command(tmp_path):
+    assert EXECUTABLE.exists(), f"{EXECUTABLE} is missing: install the package (`make install`)"
     bad = tmp_path / "bad.json"
     bad.write_text('{"geometry": {"height_mm": NaN}}')   # Python's json reads NaN
     result = subprocess.run([str(EXECUTABLE), "mesh", str(bad), "--out", str(tmp_path / "m.json")],

@@ -1,5 +1,5 @@
 """Fixtures for the service tests, against the real services of this machine:
-Redis on 127.0.0.1:6379 (database 13, flushed before and after) and PostgreSQL on
+Redis on 127.0.0.1:6379 (``redis_url`` of tests/conftest.py) and PostgreSQL on
 127.0.0.1:5432 (a database of our own, created and dropped here). Every test module that
 uses ``archive`` runs once on SQLite and once on PostgreSQL."""
 
@@ -10,11 +10,9 @@ import uuid
 from dataclasses import dataclass
 
 import pytest
-from redis import Redis
 
-from ..network import reachable
+from ..conftest import require_service
 
-REDIS_URL = os.environ.get("TEST_REDIS_URL", "redis://127.0.0.1:6379/13")
 PG_ADMIN_URL = os.environ.get("TEST_PG_ADMIN_URL", "postgresql://postgres@127.0.0.1:5432/test")
 
 #: A specimen the real solver finishes in about a second (50 cells, mortar only, to the peak).
@@ -45,20 +43,8 @@ def spec_variant(base: dict, **geometry) -> dict:
 
 
 @pytest.fixture(scope="session")
-def redis_url() -> str:
-    if not reachable("127.0.0.1", 6379):
-        pytest.skip("Redis is not reachable on 127.0.0.1:6379 (run scripts/ensure-services.sh)")
-    connection = Redis.from_url(REDIS_URL)
-    connection.flushdb()
-    yield REDIS_URL
-    connection.flushdb()
-    connection.close()
-
-
-@pytest.fixture(scope="session")
 def postgres_url() -> str:
-    if not reachable("127.0.0.1", 5432):
-        pytest.skip("PostgreSQL is not reachable on 127.0.0.1:5432")
+    require_service("127.0.0.1", 5432, "PostgreSQL")
     import psycopg
 
     name = f"mesocrete_test_{os.getpid()}_{uuid.uuid4().hex[:6]}"

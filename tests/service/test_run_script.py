@@ -12,12 +12,10 @@ import uuid
 from pathlib import Path
 
 import httpx
-import pytest
 
-from ..network import free_port, reachable
+from ..network import free_port
 
 ROOT = Path(__file__).resolve().parents[2]
-REDIS_URL = "redis://127.0.0.1:6379/12"  # a database no other test uses, flushed
 TINY = {"geometry": {"width_mm": 16, "height_mm": 32, "cell_size_mm": 2.5},
         "aggregates": {"enabled": False}, "loading": {"deliver": "peak", "n_frames": 3}}
 
@@ -47,15 +45,10 @@ def _alive(pid: int) -> bool:
     return state != "Z"
 
 
-@pytest.mark.skipif(not reachable("127.0.0.1", 6379), reason="Redis is not on 127.0.0.1:6379")
-def test_make_run_serves_runs_a_specimen_and_stops_on_ctrl_c(tmp_path):
-    from redis import Redis
-
-    redis = Redis.from_url(REDIS_URL)
-    redis.flushdb()
+def test_make_run_serves_runs_a_specimen_and_stops_on_ctrl_c(tmp_path, redis_url):
     port = free_port()
     env = {**os.environ, "PORT": str(port), "WORKERS": "1",
-           "DATABASE_URL": f"sqlite:///{tmp_path / 'archive.db'}", "REDIS_URL": REDIS_URL,
+           "DATABASE_URL": f"sqlite:///{tmp_path / 'archive.db'}", "REDIS_URL": redis_url,
            "QUEUE_NAME": f"run-script-{uuid.uuid4().hex[:8]}", "NUMBA_NUM_THREADS": "1"}
     log = open(tmp_path / "run.log", "w")
     script = subprocess.Popen(["bash", "scripts/run.sh"], cwd=ROOT, env=env, stdout=log,
@@ -98,5 +91,3 @@ def test_make_run_serves_runs_a_specimen_and_stops_on_ctrl_c(tmp_path):
             os.killpg(script.pid, signal.SIGKILL)
             script.wait()
         log.close()
-        redis.flushdb()
-        redis.close()
