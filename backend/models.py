@@ -105,9 +105,10 @@ class RunResult(Base):
     id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
     run_id: Mapped[str] = mapped_column(
         ForeignKey("runs.id", ondelete="CASCADE"), unique=True)
-    mesh_json_gz: Mapped[bytes] = mapped_column(LargeBinary)
-    mesh_npz: Mapped[bytes] = mapped_column(LargeBinary)
-    curve_npz: Mapped[bytes] = mapped_column(LargeBinary)
+    # Deferred: a request reads only the blob it serves (each loads on first access).
+    mesh_json_gz: Mapped[bytes] = mapped_column(LargeBinary, deferred=True)
+    mesh_npz: Mapped[bytes] = mapped_column(LargeBinary, deferred=True)
+    curve_npz: Mapped[bytes] = mapped_column(LargeBinary, deferred=True)
     n_frames: Mapped[int] = mapped_column(Integer)
     created_at: Mapped[datetime]
 

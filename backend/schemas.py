@@ -86,6 +86,8 @@ class RunBrief(BaseModel):
     spec_hash: str
     seed: int
     version: str
+    width_mm: float = Field(description="Specimen width (mm), from the spec.")
+    height_mm: float = Field(description="Specimen height (mm), from the spec.")
     progress: Progress | None
     summary: dict[str, Any] | None
     error: str | None
@@ -133,6 +135,10 @@ class PresetPublic(BaseModel):
     width_mm: float
     height_mm: float
     spec: dict[str, Any] = Field(description="The full SpecimenSpec JSON of the preset.")
+    paper: dict[str, float] | None = Field(
+        None, description="The paper's results for this specimen (paper §5.1): peak_stress_mpa "
+                          "(MPa), strain_at_peak (-), and for C1 the reference RBSM's and DEM's "
+                          "strains at peak (rbsm_strain_at_peak, dem_strain_at_peak, -).")
 
 
 class PresetsPublic(BaseModel):
@@ -163,8 +169,12 @@ class FrameBrief(BaseModel):
     is_peak: bool
 
 
+class FrameListed(FrameBrief):
+    max_crack_width_mm: float = Field(description="The frame's widest crack opening (mm).")
+
+
 class FramesPublic(BaseModel):
-    data: list[FrameBrief]
+    data: list[FrameListed]
     count: int
 
 

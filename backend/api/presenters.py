@@ -24,11 +24,16 @@ def progress_model(value: dict[str, Any] | None) -> Progress | None:
     return Progress.model_validate({k: value.get(k) for k in Progress.model_fields})
 
 
-def brief_fields(run: Run, progress: dict[str, Any] | None) -> dict[str, Any]:
-    """RunBrief's fields; `progress` (live, from the job) wins over the row's copy."""
+def brief_fields(run: Run, progress: dict[str, Any] | None,
+                 spec: dict[str, Any] | None = None) -> dict[str, Any]:
+    """RunBrief's fields; `progress` (live, from the job) wins over the row's copy; `spec`
+    is the row's spec when the caller has parsed it already."""
+    geometry = (spec or json.loads(run.spec_canonical))["geometry"]
     return dict(id=run.id, url=run_url(run.id), name=run.name, preset=run.preset,
                 tags=run.tag_names, status=run.status, spec_hash=run.spec_hash, seed=run.seed,
-                version=run.version, progress=progress_model(progress or run.progress),
+                version=run.version, width_mm=geometry["width_mm"],
+                height_mm=geometry["height_mm"],
+                progress=progress_model(progress or run.progress),
                 summary=run.summary, error=run.error, created_at=run.created_at,
                 started_at=run.started_at, finished_at=run.finished_at)
 
@@ -37,7 +42,7 @@ def run_public(run: Run, progress: dict[str, Any] | None = None) -> RunPublic:
     url = run_url(run.id)
     spec = {"name": run.spec_label, **json.loads(run.spec_canonical)}
     return RunPublic(
-        **brief_fields(run, progress), spec=spec,
+        **brief_fields(run, progress, spec), spec=spec,
         status_history=[StatusChange.model_validate(h) for h in run.status_history],
         estimated_cells=run.estimated_cells, estimated_seconds=run.estimated_seconds,
         job_timeout_s=run.job_timeout_s, worker_name=run.worker_name,

@@ -13,12 +13,13 @@ API
     ``stats`` (as JSON text).
 ``curve_to_npz(curve) -> bytes`` / ``curve_from_npz(blob) -> dict[str, ndarray]``
     The columns of ``SimulationResult.curve`` (CURVE_COLUMNS order kept).
-``frame_to_npz(frame) -> bytes`` / ``frame_from_npz(blob) -> Frame``
+``frame_to_npz(frame) -> bytes`` / ``frame_arrays(blob) -> dict`` / ``frame_array(blob, name)``
     One frame: ``crack_width`` (n_facets,) float32, ``displacement`` (n_cells, 3) float32,
-    and its index, strain, stress and peak flag.
+    and its index, strain, stress and peak flag; ``frame_array`` reads one entry only.
 ``result_to_npz(result) -> bytes``
     One file holding mesh (``mesh/…``), curve (``curve/…``) and frames (``frame/k/…``), for
-    the CLI's results file; ``result_arrays(blob)`` splits it back into the three groups.
+    the CLI's results file, each group encoded as the blobs above encode it;
+    ``result_arrays(blob)`` splits it back into the groups.
 """
 
 from __future__ import annotations
@@ -31,12 +32,16 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .json_values import plain_json
+
 if TYPE_CHECKING:  # the real classes are imported lazily: reading blobs needs only numpy
     from ..geometry.mesh import Mesh
     from ..mechanics.result import Frame, SimulationResult
 
 #: Mesh fields that are scalars (stored as 0-d float arrays).
 _MESH_SCALARS = ("width", "height", "thickness")
+#: Frame entries that are scalars, with the Python type each is read back as.
+_FRAME_SCALARS = {"index": int, "strain": float, "stress_mpa": float, "is_peak": bool}
 
 
 def arrays_to_npz(arrays: Mapping[str, Any]) -> bytes:
@@ -53,46 +58,48 @@ def npz_to_arrays(blob: bytes) -> dict[str, np.ndarray]:
 
 
 def _json_array(value: Any) -> np.ndarray:
-    return np.frombuffer(json.dumps(value, default=_json_default).encode(), dtype=np.uint8)
+    text = json.dumps(plain_json(value), allow_nan=False)
+    return np.frombuffer(text.encode(), dtype=np.uint8)
 
 
 def _json_from_array(array: np.ndarray) -> Any:
     return json.loads(array.tobytes().decode())
 
 
-def _json_default(value: Any) -> Any:
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
+def _prefixed(prefix: str, entries: Mapping[str, Any]) -> dict[str, Any]:
+    return {f"{prefix}/{name}": value for name, value in entries.items()}
 
 
 # --- mesh -------------------------------------------------------------------------------
 
-def _mesh_fields(mesh: "Mesh") -> dict[str, Any]:
-    return {f.name: getattr(mesh, f.name) for f in dataclasses.fields(mesh)}
+def _mesh_entries(mesh: "Mesh") -> dict[str, Any]:
+    entries: dict[str, Any] = {}
+    for field in dataclasses.fields(mesh):
+        value = getattr(mesh, field.name)
+        if field.name == "stats":
+            entries["stats_json"] = _json_array(value)
+        elif field.name in _MESH_SCALARS:
+            entries[field.name] = np.float64(value)
+        else:
+            entries[field.name] = value
+    return entries
+
+
+def _mesh_from_entries(entries: dict[str, Any]) -> dict[str, Any]:
+    mesh = dict(entries)
+    mesh["stats"] = _json_from_array(mesh.pop("stats_json"))
+    for name in _MESH_SCALARS:
+        mesh[name] = float(mesh[name])
+    return mesh
 
 
 def mesh_to_npz(mesh: "Mesh") -> bytes:
-    arrays: dict[str, Any] = {}
-    for name, value in _mesh_fields(mesh).items():
-        if name == "stats":
-            arrays["stats_json"] = _json_array(value)
-        elif name in _MESH_SCALARS:
-            arrays[name] = np.float64(value)
-        else:
-            arrays[name] = value
-    return arrays_to_npz(arrays)
+    return arrays_to_npz(_mesh_entries(mesh))
 
 
 def mesh_arrays(blob: bytes) -> dict[str, Any]:
     """The mesh's fields as a dict of arrays (plus scalars and ``stats``), numpy only."""
-    arrays: dict[str, Any] = npz_to_arrays(blob)
-    arrays["stats"] = _json_from_array(arrays.pop("stats_json"))
-    for name in _MESH_SCALARS:
-        arrays[name] = float(arrays[name])
-    return arrays
+    return _mesh_from_entries(npz_to_arrays(blob))
 
 
 def mesh_from_npz(blob: bytes) -> "Mesh":
@@ -103,21 +110,28 @@ def mesh_from_npz(blob: bytes) -> "Mesh":
 
 # --- curve ------------------------------------------------------------------------------
 
+def _curve_entries(curve: Mapping[str, Any]) -> dict[str, Any]:
+    entries = {name: np.asarray(values) for name, values in curve.items()}
+    entries["columns_json"] = _json_array(list(curve))
+    return entries
+
+
+def _curve_from_entries(entries: dict[str, Any]) -> dict[str, np.ndarray]:
+    order = _json_from_array(entries["columns_json"])
+    return {name: entries[name] for name in order}
+
+
 def curve_to_npz(curve: Mapping[str, Any]) -> bytes:
-    arrays = {name: np.asarray(values) for name, values in curve.items()}
-    arrays["columns_json"] = _json_array(list(curve))
-    return arrays_to_npz(arrays)
+    return arrays_to_npz(_curve_entries(curve))
 
 
 def curve_from_npz(blob: bytes) -> dict[str, np.ndarray]:
-    arrays = npz_to_arrays(blob)
-    order = _json_from_array(arrays.pop("columns_json"))
-    return {name: arrays[name] for name in order}
+    return _curve_from_entries(npz_to_arrays(blob))
 
 
 # --- frames -----------------------------------------------------------------------------
 
-def _frame_arrays(frame: "Frame") -> dict[str, Any]:
+def _frame_entries(frame: "Frame") -> dict[str, Any]:
     return {
         "index": np.int64(frame.index),
         "strain": np.float64(frame.strain),
@@ -128,41 +142,36 @@ def _frame_arrays(frame: "Frame") -> dict[str, Any]:
     }
 
 
+def _frame_from_entries(entries: dict[str, Any]) -> dict[str, Any]:
+    frame = dict(entries)
+    for name, kind in _FRAME_SCALARS.items():
+        frame[name] = kind(frame[name])
+    return frame
+
+
 def frame_to_npz(frame: "Frame") -> bytes:
-    return arrays_to_npz(_frame_arrays(frame))
+    return arrays_to_npz(_frame_entries(frame))
 
 
 def frame_arrays(blob: bytes) -> dict[str, Any]:
     """One frame's entries: index, strain, stress_mpa, is_peak, crack_width, displacement."""
-    arrays: dict[str, Any] = npz_to_arrays(blob)
-    arrays["index"] = int(arrays["index"])
-    arrays["strain"] = float(arrays["strain"])
-    arrays["stress_mpa"] = float(arrays["stress_mpa"])
-    arrays["is_peak"] = bool(arrays["is_peak"])
-    return arrays
+    return _frame_from_entries(npz_to_arrays(blob))
 
 
-def frame_from_npz(blob: bytes) -> "Frame":
-    from ..mechanics.result import Frame
-
-    return Frame(**frame_arrays(blob))
+def frame_array(blob: bytes, name: str) -> np.ndarray:
+    """One array of a frame (``crack_width`` or ``displacement``), the others left
+    compressed: an npz member is decompressed only when read."""
+    with np.load(io.BytesIO(blob), allow_pickle=False) as data:
+        return data[name]
 
 
 # --- whole result -----------------------------------------------------------------------
 
 def result_to_npz(result: "SimulationResult") -> bytes:
-    arrays: dict[str, Any] = {}
-    for name, value in _mesh_fields(result.mesh).items():
-        if name == "stats":
-            arrays["mesh/stats_json"] = _json_array(value)
-        else:
-            arrays[f"mesh/{name}"] = np.asarray(value)
-    for name, values in result.curve.items():
-        arrays[f"curve/{name}"] = np.asarray(values)
-    arrays["curve/columns_json"] = _json_array(list(result.curve))
+    arrays: dict[str, Any] = {**_prefixed("mesh", _mesh_entries(result.mesh)),
+                              **_prefixed("curve", _curve_entries(result.curve))}
     for position, frame in enumerate(result.frames):
-        for name, value in _frame_arrays(frame).items():
-            arrays[f"frame/{position}/{name}"] = value
+        arrays.update(_prefixed(f"frame/{position}", _frame_entries(frame)))
     arrays["summary_json"] = _json_array(result.summary)
     arrays["spec_json"] = np.frombuffer(result.spec.model_dump_json().encode(), dtype=np.uint8)
     return arrays_to_npz(arrays)
@@ -171,27 +180,20 @@ def result_to_npz(result: "SimulationResult") -> bytes:
 def result_arrays(blob: bytes) -> dict[str, Any]:
     """Split a :func:`result_to_npz` file into ``mesh``, ``curve``, ``frames``, ``summary``
     and ``spec`` (dicts of arrays; frames a list)."""
-    flat = npz_to_arrays(blob)
-    mesh: dict[str, Any] = {}
-    curve: dict[str, Any] = {}
+    groups: dict[str, dict[str, Any]] = {"mesh": {}, "curve": {}}
     frames: dict[int, dict[str, Any]] = {}
+    flat = npz_to_arrays(blob)
     for key, value in flat.items():
         group, _, rest = key.partition("/")
-        if group == "mesh":
-            mesh[rest] = value
-        elif group == "curve":
-            curve[rest] = value
-        elif group == "frame":
+        if group == "frame":
             position, _, name = rest.partition("/")
             frames.setdefault(int(position), {})[name] = value
-    mesh["stats"] = _json_from_array(mesh.pop("stats_json"))
-    for name in _MESH_SCALARS:
-        mesh[name] = float(mesh[name])
-    order = _json_from_array(curve.pop("columns_json"))
+        elif group in groups:
+            groups[group][rest] = value
     return {
-        "mesh": mesh,
-        "curve": {name: curve[name] for name in order},
-        "frames": [frames[k] for k in sorted(frames)],
+        "mesh": _mesh_from_entries(groups["mesh"]),
+        "curve": _curve_from_entries(groups["curve"]),
+        "frames": [_frame_from_entries(frames[k]) for k in sorted(frames)],
         "summary": _json_from_array(flat["summary_json"]),
         "spec": json.loads(flat["spec_json"].tobytes().decode()),
     }

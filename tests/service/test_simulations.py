@@ -123,7 +123,8 @@ def test_end_to_end(service, reference):
     text = client.get(f"{body['url']}/curve", params={"format": "csv"})
     assert text.headers["content-type"].startswith("text/csv")
     rows = list(csv.reader(io.StringIO(text.text)))
-    assert rows[0] == list(curve["columns"]) and len(rows) == curve["n_rows"] + 1
+    assert rows[0][:2] == ["strain", "stress_mpa (MPa)"]   # the CLI's curve.csv header
+    assert len(rows[0]) == len(curve["columns"]) and len(rows) == curve["n_rows"] + 1
     assert float(rows[1 + int(np.argmax(curve["data"]["stress_mpa"]))][1]) == \
         pytest.approx(summary["peak_stress_mpa"], rel=1e-8)
 
@@ -131,6 +132,8 @@ def test_end_to_end(service, reference):
     frames = client.get(f"{body['url']}/frames").json()
     assert frames["count"] == len(expected.frames) > 0
     assert [f["index"] for f in frames["data"]] == [f.index for f in expected.frames]
+    assert [f["max_crack_width_mm"] for f in frames["data"]] == pytest.approx(
+        [float(np.max(f.crack_width)) for f in expected.frames], rel=1e-6)
     last = expected.frames[-1]
     frame = client.get(f"{body['url']}/frames/{last.index}").json()
     assert frame["n_facets"] == n_facets and len(frame["crack_width"]) == n_facets
@@ -142,6 +145,16 @@ def test_end_to_end(service, reference):
     with np.load(io.BytesIO(npz.content)) as arrays:
         np.testing.assert_array_equal(arrays["crack_width"], last.crack_width)
     assert client.get(f"{body['url']}/frames/99999").status_code == 404
+    for name, expected_array in (("crack_width", last.crack_width),
+                                 ("displacement", last.displacement)):
+        binary = client.get(f"{body['url']}/frames/{last.index}/{name}",
+                            headers={"Accept-Encoding": "gzip"})
+        assert binary.headers["content-type"] == "application/octet-stream"
+        assert binary.headers["content-encoding"] == "gzip"
+        np.testing.assert_array_equal(np.frombuffer(binary.content, dtype="<f4"),
+                                      np.asarray(expected_array, dtype=np.float32).ravel())
+    assert client.get(f"{body['url']}/frames/99999/crack_width").status_code == 404
+    assert client.get(f"{body['url']}/frames/{last.index}/stress").status_code == 422
 
     # --- exports ---------------------------------------------------------------------
     bundle = client.get(f"{body['url']}/export", params={"format": "json", "frame": last.index})
@@ -150,9 +163,11 @@ def test_end_to_end(service, reference):
     assert bundle["run"]["summary"]["peak_stress_mpa"] == summary["peak_stress_mpa"]
     assert bundle["mesh"]["n_cells"] == n_cells and len(bundle["frame"]["crack_width"]) == n_facets
     exported = client.get(f"{body['url']}/export", params={"format": "csv"})
-    assert exported.text.splitlines()[0].split(",") == list(curve["columns"])
+    assert exported.text == text.text
     facets_csv = client.get(f"{body['url']}/export", params={"format": "csv", "frame": last.index})
-    assert len(facets_csv.text.splitlines()) == n_facets + 1
+    lines = facets_csv.text.splitlines()
+    assert len(lines) == n_facets + 1
+    assert {line.split(",")[3] for line in lines[1:]} == set(nested["facets"]["kind"])
     for params in ({"format": "vtu"}, {"format": "vtu", "frame": last.index, "facets": True}):
         vtu = client.get(f"{body['url']}/export", params=params)
         assert vtu.status_code == 200, vtu.text
@@ -168,7 +183,8 @@ def test_end_to_end(service, reference):
 
     # --- listing ---------------------------------------------------------------------
     listed = client.get("/api/simulations", params={"tag": ["e2e", "tiny"], "status": "finished"}).json()
-    assert run_id in [r["id"] for r in listed["data"]]
+    listed_run = next(r for r in listed["data"] if r["id"] == run_id)
+    assert (listed_run["width_mm"], listed_run["height_mm"]) == (20, 40)   # the runs page's size
     assert client.get("/api/simulations", params={"q": "E2E TI"}).json()["count"] >= 1
 
 

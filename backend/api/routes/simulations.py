@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import gzip
-import io
 import json
 from datetime import datetime, timezone
 from typing import Annotated, Any, Literal
@@ -16,13 +15,16 @@ from backend import crud
 from backend.api.deps import (MAX_PAGE_SIZE, QueueDep, SessionDep, SettingsDep, SubmissionsDep,
                               WriteClientDep)
 from backend.api.presenters import brief_fields, run_public
+from backend.api.results import frame_array_bytes, frame_briefs
 from backend.api.submissions import Submission
 from backend.jobqueue import cancel as cancel_job
 from backend.jobqueue import reconcile
 from backend.models import Run, RunResult
-from backend.schemas import (Curve, FrameBrief, FramePublic, FramesPublic, Message, RunBrief,
+from backend.schemas import (Curve, FramePublic, FramesPublic, Message, RunBrief,
                              RunCreate, RunPublic, RunsPublic, RunStatus, RunSubmitted)
 from mesocrete.io.arrays import curve_from_npz, frame_arrays, mesh_arrays
+from mesocrete.io.csv_tables import curve_csv, facets_csv
+from mesocrete.io.json_values import plain_json
 from mesocrete.mechanics.result import CURVE_COLUMNS
 
 router = APIRouter(prefix="/simulations", tags=["simulations"])
@@ -40,8 +42,15 @@ def _run_or_404(session, run_id: str) -> Run:
     return run
 
 
+def _require_results(run: Run) -> None:
+    if run.status != "finished":
+        raise HTTPException(409, f"Run has no results (status: {run.status})")
+
+
 def _result_or_409(session, run: Run) -> RunResult:
-    result = crud.get_result(session, run_id=run.id) if run.status == "finished" else None
+    """The result row without its blobs (deferred): each loads when the route reads it."""
+    _require_results(run)
+    result = crud.get_result(session, run_id=run.id)
     if result is None:
         raise HTTPException(409, f"Run has no results (status: {run.status})")
     return result
@@ -136,6 +145,17 @@ def _accepts_gzip(request: Request) -> bool:
     return "gzip" in request.headers.get("accept-encoding", "").lower()
 
 
+def _maybe_gzip(body: bytes, request: Request, media_type: str, headers: dict | None = None
+                ) -> Response:
+    """The body gzip-encoded when the client accepts it (fast level: the frames compress
+    far (most facets are closed), and an API process should not spend long on it)."""
+    headers = {"Vary": "Accept-Encoding", **(headers or {})}
+    if _accepts_gzip(request):
+        body = gzip.compress(body, compresslevel=1)
+        headers["Content-Encoding"] = "gzip"
+    return Response(body, media_type=media_type, headers=headers)
+
+
 @router.get("/{run_id}/mesh", responses={200: {"content": {"application/json": {}},
                                                "description": "Compact mesh JSON (DESIGN §6)"},
                                          **NOT_FOUND, **NO_RESULTS})
@@ -160,16 +180,6 @@ def get_mesh(run_id: str, session: SessionDep, request: Request,
     return Response(gzip.decompress(result.mesh_json_gz), media_type="application/json")
 
 
-def _curve_csv(curve: dict[str, np.ndarray]) -> str:
-    names = list(curve)
-    buffer = io.StringIO()
-    buffer.write(",".join(names) + "\n")
-    if names:
-        table = np.column_stack([np.asarray(curve[n], dtype=np.float64) for n in names])
-        np.savetxt(buffer, table, delimiter=",", fmt="%.10g")
-    return buffer.getvalue()
-
-
 def _curve_json(curve: dict[str, np.ndarray]) -> dict[str, Any]:
     n_rows = len(next(iter(curve.values()))) if curve else 0
     return {"columns": {n: CURVE_COLUMNS.get(n, "") for n in curve}, "n_rows": n_rows,
@@ -180,11 +190,12 @@ def _curve_json(curve: dict[str, np.ndarray]) -> dict[str, Any]:
             responses={200: {"content": {"text/csv": {}}}, **NOT_FOUND, **NO_RESULTS})
 def get_curve(run_id: str, session: SessionDep,
               format: Literal["json", "csv"] = "json") -> Any:
-    """The stress-strain curve and energy terms, one row per converged load increment."""
+    """The stress-strain curve and energy terms, one row per converged load increment
+    (CSV: a header of column names with their units, as the CLI's curve.csv)."""
     run = _run_or_404(session, run_id)
     curve = curve_from_npz(_result_or_409(session, run).curve_npz)
     if format == "csv":
-        return Response(_curve_csv(curve), media_type="text/csv",
+        return Response(curve_csv(curve), media_type="text/csv",
                         headers={"Content-Disposition": f'inline; filename="run-{run.id}-curve.csv"'})
     return _curve_json(curve)
 
@@ -192,11 +203,10 @@ def get_curve(run_id: str, session: SessionDep,
 @router.get("/{run_id}/frames", response_model=FramesPublic,
             responses={**NOT_FOUND, **NO_RESULTS})
 def list_frames(run_id: str, session: SessionDep) -> FramesPublic:
-    """Recorded frames: index, strain, stress, whether it is the peak."""
+    """Recorded frames: index, strain, stress, whether it is the peak, widest crack."""
     run = _run_or_404(session, run_id)
-    _result_or_409(session, run)
-    rows = crud.list_frames(session, run_id=run.id)
-    data = [FrameBrief(index=i, strain=e, stress_mpa=s, is_peak=p) for i, e, s, p in rows]
+    _require_results(run)
+    data = frame_briefs(session, run_id=run.id)
     return FramesPublic(data=data, count=len(data))
 
 
@@ -207,6 +217,13 @@ def _float_list_json(values: np.ndarray) -> str:
     return "[" + ",".join(np.char.mod("%.7g", values.astype(np.float64)).tolist()) + "]"
 
 
+def _frame_or_404(session, run: Run, index: int):
+    frame = crud.get_frame(session, run_id=run.id, index=index)
+    if frame is None:
+        raise HTTPException(404, "Frame not found")
+    return frame
+
+
 @router.get("/{run_id}/frames/{index}",
             responses={200: {"model": FramePublic,
                              "content": {"application/octet-stream": {}},
@@ -215,12 +232,11 @@ def _float_list_json(values: np.ndarray) -> str:
 def get_frame(run_id: str, index: Annotated[int, Path(ge=0, le=2**31 - 1)],
               session: SessionDep, format: Literal["json", "npz"] = "json") -> Response:
     """One frame: crack width per facet and u, v, θ per body as flat arrays (or the
-    compressed npz with `crack_width` (n_facets,) and `displacement` (n_cells, 3))."""
+    compressed npz with `crack_width` (n_facets,) and `displacement` (n_cells, 3)).
+    A browser reads the binary arrays of `/frames/{index}/{array}` instead."""
     run = _run_or_404(session, run_id)
-    _result_or_409(session, run)
-    frame = crud.get_frame(session, run_id=run.id, index=index)
-    if frame is None:
-        raise HTTPException(404, "Frame not found")
+    _require_results(run)
+    frame = _frame_or_404(session, run, index)
     if format == "npz":
         return Response(frame.arrays_npz, media_type="application/octet-stream",
                         headers={"Content-Disposition": f'attachment; filename="run-{run.id}-frame-{index}.npz"'})
@@ -235,17 +251,33 @@ def get_frame(run_id: str, index: Annotated[int, Path(ge=0, le=2**31 - 1)],
     return Response(body, media_type="application/json")
 
 
+@router.get("/{run_id}/frames/{index}/{array}",
+            responses={200: {"content": {"application/octet-stream": {}},
+                             "description": "Little-endian float32 values"},
+                       **NOT_FOUND, **NO_RESULTS})
+def get_frame_array(run_id: str, index: Annotated[int, Path(ge=0, le=2**31 - 1)],
+                    array: Literal["crack_width", "displacement"], session: SessionDep,
+                    request: Request) -> Response:
+    """One array of a frame as little-endian float32 (a `Float32Array` in the browser):
+    `crack_width`, n_facets values (mm); `displacement`, u (mm), v (mm), θ (rad) per body,
+    3·n_cells values. Sent gzip-encoded when the client accepts it."""
+    run = _run_or_404(session, run_id)
+    _require_results(run)
+    body = frame_array_bytes(session, run_id=run.id, index=index, name=array)
+    if body is None:
+        raise HTTPException(404, "Frame not found")
+    return _maybe_gzip(body, request, "application/octet-stream",
+                       {"Cache-Control": "private, max-age=86400"})
+
+
 def _pick_frame(session, run: Run, frame: int | None):
-    rows = crud.list_frames(session, run_id=run.id)
     if frame is None:
+        rows = crud.list_frames(session, run_id=run.id)
         if not rows:
             return None
         peak = [r[0] for r in rows if r[3]]
         frame = peak[0] if peak else rows[-1][0]
-    found = crud.get_frame(session, run_id=run.id, index=frame) if 0 <= frame < 2**31 else None
-    if found is None:
-        raise HTTPException(404, "Frame not found")
-    return frame_arrays(found.arrays_npz)
+    return frame_arrays(_frame_or_404(session, run, frame).arrays_npz)
 
 
 @router.get("/{run_id}/export",
@@ -280,18 +312,12 @@ def export_simulation(
             "Content-Disposition": f'attachment; filename="{stem}{suffix}.vtu"'})
     if format == "csv":
         if frame is None:
-            text = _curve_csv(curve_from_npz(result.curve_npz))
+            text = curve_csv(curve_from_npz(result.curve_npz))
             name = f"{stem}-curve.csv"
         else:
             chosen = _pick_frame(session, run, frame)
             mesh = mesh_arrays(result.mesh_npz)
-            kinds = ("mortar", "aggregate", "interface")
-            cells = mesh["facet_cells"]
-            lines = ["facet,cell_1,cell_2,kind,crack_width_mm"]
-            lines += [f"{i},{a},{b},{kinds[k] if 0 <= k < 3 else k},{w:.7g}" for i, (a, b, k, w)
-                      in enumerate(zip(cells[:, 0], cells[:, 1], mesh["facet_kind"],
-                                       chosen["crack_width"]))]
-            text = "\n".join(lines) + "\n"
+            text = facets_csv(mesh["facet_cells"], mesh["facet_kind"], chosen["crack_width"])
             name = f"{stem}-frame-{frame}-facets.csv"
         return Response(text, media_type="text/csv",
                         headers={"Content-Disposition": f'attachment; filename="{name}"'})
@@ -308,5 +334,6 @@ def export_simulation(
                            "stress_mpa": chosen["stress_mpa"], "is_peak": chosen["is_peak"],
                            "crack_width": chosen["crack_width"].astype(float).tolist(),
                            "displacement": chosen["displacement"].astype(float).ravel().tolist()}
-    return Response(json.dumps(bundle, allow_nan=False), media_type="application/json",
+    return Response(json.dumps(plain_json(bundle), allow_nan=False),
+                    media_type="application/json",
                     headers={"Content-Disposition": f'attachment; filename="{stem}.json"'})
