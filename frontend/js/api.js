@@ -10,23 +10,36 @@ export class ApiError extends Error {
   }
 }
 
-async function request(url, options = {}) {
-  let response;
+async function send(url, options) {
   try {
-    response = await fetch(url, { headers: { Accept: "application/json" }, ...options });
+    return await fetch(url, options);
   } catch (error) {
     throw new ApiError(0, `The server cannot be reached (${error.message})`, url);
   }
-  const text = await response.text();
-  let body = null;
-  if (text) {
-    try { body = JSON.parse(text); } catch { body = text; }
-  }
-  if (!response.ok) {
-    const detail = body && typeof body === "object" && "detail" in body ? body.detail : body;
-    throw new ApiError(response.status, detail || response.statusText, url);
-  }
-  return body;
+}
+
+function parse(text) {
+  if (!text) return null;
+  try { return JSON.parse(text); } catch { return text; }
+}
+
+async function failure(response, url) {
+  const body = parse(await response.text());
+  const detail = body && typeof body === "object" && "detail" in body ? body.detail : body;
+  return new ApiError(response.status, detail || response.statusText, url);
+}
+
+async function request(url, options = {}) {
+  const response = await send(url, { headers: { Accept: "application/json" }, ...options });
+  if (!response.ok) throw await failure(response, url);
+  return parse(await response.text());
+}
+
+// A binary array route (little-endian float32) as a Float32Array.
+async function float32(url) {
+  const response = await send(url, { headers: { Accept: "application/octet-stream" } });
+  if (!response.ok) throw await failure(response, url);
+  return new Float32Array(await response.arrayBuffer());
 }
 
 function query(params) {
@@ -60,7 +73,8 @@ export const api = {
   mesh: (id) => request(`/api/simulations/${encodeURIComponent(id)}/mesh`),
   curve: (id) => request(`/api/simulations/${encodeURIComponent(id)}/curve`),
   frames: (id) => request(`/api/simulations/${encodeURIComponent(id)}/frames`),
-  frame: (id, index) => request(`/api/simulations/${encodeURIComponent(id)}/frames/${index}`),
+  // name: "crack_width" (n_facets, mm) or "displacement" (3·n_cells: u, v in mm, θ in rad)
+  frameArray: (id, index, name) => float32(`/api/simulations/${encodeURIComponent(id)}/frames/${index}/${name}`),
   submitStudy: (body) => postJson("/api/studies", body),
   studies: (params = {}) => request(`/api/studies${query(params)}`),
   study: (id) => request(`/api/studies/${encodeURIComponent(id)}`),

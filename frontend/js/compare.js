@@ -3,9 +3,9 @@
 // table of their summaries.
 
 import { api } from "./api.js";
-import { plotComparison, plotlyReady } from "./curve_plot.js";
+import { loadPlotly, plotComparison, purgePlot } from "./curve_plot.js";
 import { el, errorText, fixed, number, size } from "./format.js";
-import { PAPER_REFERENCE } from "./paper.js";
+import { paperReferences } from "./paper.js";
 import * as selection from "./selection.js";
 
 export async function mount(container, { params }) {
@@ -20,6 +20,9 @@ export async function mount(container, { params }) {
     return;
   }
   message.textContent = `Loading ${ids.length} run${ids.length > 1 ? "s" : ""} …`;
+  const plotly = loadPlotly();
+  plotly.catch(() => {}); // shown where the plot would be
+  const referencesLoaded = paperReferences();
   const loaded = await Promise.all(ids.map(async (id) => {
     try {
       const run = await api.run(id);
@@ -29,6 +32,13 @@ export async function mount(container, { params }) {
       return { id, problem: errorText(error) };
     }
   }));
+  let references;
+  try {
+    references = await referencesLoaded;
+  } catch (error) {
+    message.textContent = `Could not load the paper's reference values: ${errorText(error)}`;
+    return;
+  }
   if (!container.isConnected) return;
   const ok = loaded.filter((x) => x.curve);
   const problems = loaded.filter((x) => !x.curve);
@@ -40,8 +50,12 @@ export async function mount(container, { params }) {
   const label = (x, i) => `${i + 1}. ${x.run.name || x.run.spec.name || x.id.slice(0, 8)}`;
   const series = ok.map((x, i) => ({ label: label(x, i), curve: x.curve }));
   container.append(plot);
-  if (plotlyReady()) await plotComparison(plot, series);
-  else plot.append(el("p", { class: "error", text: "plotly.js is not available at /vendor/plotly.min.js." }));
+  try {
+    await plotly;
+    await plotComparison(plot, series, references);
+  } catch (error) {
+    plot.append(el("p", { class: "error", text: errorText(error) }));
+  }
 
   const runRows = ok.map((x, i) => {
     const s = x.run.summary || {};
@@ -49,7 +63,7 @@ export async function mount(container, { params }) {
       onclick: () => { const rest = ids.filter((id) => id !== x.id); selection.setSelected(rest); location.hash = `#/compare?ids=${rest.join(",")}`; } });
     return el("tr", { "data-id": x.id },
       el("td", {}, el("a", { href: `#/run/${x.id}`, text: label(x, i) })),
-      el("td", { text: x.run.preset || "–" }), el("td", { text: size(x.run.spec) }),
+      el("td", { text: x.run.preset || "–" }), el("td", { text: size(x.run) }),
       el("td", { class: "num", text: fixed(s.peak_stress_mpa, 2) }), el("td", { class: "num", text: number(s.strain_at_peak, 4) }),
       el("td", { class: "num", text: number(s.initial_modulus_mpa, 5) }), el("td", { class: "num", text: number(s.poisson_ratio, 3) }),
       el("td", { class: "num", text: s.n_cells != null ? s.n_cells.toLocaleString() : "–" }),
@@ -61,12 +75,13 @@ export async function mount(container, { params }) {
     el("td", { class: "num", text: stress == null ? "–" : fixed(stress, 2) }), el("td", { class: "num", text: number(strain, 4) }),
     el("td", { text: "" }), el("td", { text: "" }), el("td", { text: "" }), el("td", { text: "" }), el("td", { text: "" }), el("td", { text: "" }));
   const referenceRows = [
-    ...PAPER_REFERENCE.points.map((p) => reference(`Paper, ${p.preset} (proposed model)`, p.stress_mpa, p.strain)),
-    ...PAPER_REFERENCE.peakStrains.map((p) => reference(`Paper, ${p.label}`, null, p.strain)),
+    ...references.points.map((p) => reference(`Paper, ${p.preset} (proposed model)`, p.stress_mpa, p.strain)),
+    ...references.peakStrains.map((p) => reference(`Paper, ${p.label}`, null, p.strain)),
   ];
   container.append(el("h2", { text: "Summaries" }),
     el("table", { class: "compare-table", id: "compare-table" },
       el("thead", {}, el("tr", {}, ["Run", "Preset", "Size", "Peak stress (MPa)", "Strain at peak (−)", "E (MPa)", "ν (−)", "Cells", "Aggregates", "Wall time (s)", "Remove"]
         .map((t) => el("th", { scope: "col", text: t })))),
       el("tbody", {}, runRows), el("tbody", { class: "references" }, referenceRows)));
+  return () => purgePlot(plot);
 }

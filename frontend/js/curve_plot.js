@@ -1,9 +1,32 @@
-// Stress-strain plots with plotly.js (served from /vendor, copied from the plotly Python
-// package). Compression positive (DESIGN §2).
+// Stress-strain plots with plotly.js (served at /vendor/plotly.min.js from the pinned
+// plotly Python package). Compression positive (DESIGN §2). plotly.js is 4.8 MB: only a
+// page that draws a plot loads it (loadPlotly), and a page purges its plots when left.
 
-import { PAPER_REFERENCE } from "./paper.js";
+export const PLOTLY_URL = "vendor/plotly.min.js";
+let loading = null;
 
-export function plotlyReady() { return typeof window.Plotly !== "undefined"; }
+function plotlyReady() { return typeof window.Plotly !== "undefined"; }
+
+// Resolves once window.Plotly exists (the script is added to the page on the first call);
+// rejects with a message naming the URL if it cannot be loaded.
+export function loadPlotly() {
+  if (plotlyReady()) return Promise.resolve(window.Plotly);
+  if (!loading) {
+    loading = new Promise((resolve, reject) => {
+      const script = document.createElement("script");
+      script.src = PLOTLY_URL;
+      script.onload = () => (plotlyReady() ? resolve(window.Plotly) : reject(new Error(`${PLOTLY_URL} defined no Plotly`)));
+      script.onerror = () => { script.remove(); loading = null; reject(new Error(`plotly.js is not available at /${PLOTLY_URL}`)); };
+      document.head.append(script);
+    });
+  }
+  return loading;
+}
+
+// Frees a plot's listeners and WebGL/SVG state (a page calls it in its cleanup).
+export function purgePlot(target) {
+  if (plotlyReady() && target && target.data) window.Plotly.purge(target);
+}
 
 const BASE_LAYOUT = {
   margin: { l: 64, r: 16, t: 16, b: 52 },
@@ -16,8 +39,9 @@ const BASE_LAYOUT = {
 };
 const CONFIG = { displaylogo: false, responsive: true, modeBarButtonsToRemove: ["select2d", "lasso2d"] };
 
-// One run: the curve, its frames as small dots, the current frame as a marker.
-export function plotRunCurve(target, curve, frames, { preset } = {}) {
+// One run: the curve, its frames as small dots, the current frame as a marker, and the
+// paper's point for the run's preset (`reference`, from /api/presets) if it has one.
+export function plotRunCurve(target, curve, frames, { reference } = {}) {
   const traces = [
     { name: "stress-strain", x: curve.data.strain, y: curve.data.stress_mpa, mode: "lines",
       line: { color: "#2b5d8a", width: 2 }, hovertemplate: "ε = %{x:.3e}<br>σ = %{y:.2f} MPa<extra></extra>" },
@@ -27,7 +51,6 @@ export function plotRunCurve(target, curve, frames, { preset } = {}) {
     { name: "current frame", x: [], y: [], mode: "markers",
       marker: { color: "#d0001a", size: 13, line: { color: "#fff", width: 2 } }, hoverinfo: "skip" },
   ];
-  const reference = preset && PAPER_REFERENCE.points.find((p) => p.preset === preset);
   if (reference) {
     traces.push({ name: `paper ${reference.preset}`, x: [reference.strain], y: [reference.stress_mpa], mode: "markers",
                   marker: { symbol: "star", size: 14, color: "#222" } });
@@ -50,19 +73,20 @@ export function onCurveClick(target, handler) {
 
 const COLORS = ["#2b5d8a", "#c0392b", "#27ae60", "#8e44ad", "#d35400", "#16a085", "#7f8c8d", "#b7950b"];
 
-// Several runs overlaid, with the paper's reference points and peak strains.
-export function plotComparison(target, series) {
+// Several runs overlaid, with the paper's reference points and peak strains
+// (`references`: paperReferences() of paper.js).
+export function plotComparison(target, series, references) {
   const traces = series.map((s, i) => ({
     name: s.label, x: s.curve.data.strain, y: s.curve.data.stress_mpa, mode: "lines",
     line: { color: COLORS[i % COLORS.length], width: 2 },
     hovertemplate: `${s.label}<br>ε = %{x:.3e}<br>σ = %{y:.2f} MPa<extra></extra>`,
   }));
   const top = Math.max(30, ...series.map((s) => Math.max(...s.curve.data.stress_mpa)));
-  for (const p of PAPER_REFERENCE.points) {
+  for (const p of references.points) {
     traces.push({ name: `paper ${p.preset}: ${p.stress_mpa} MPa at ${p.strain}`, x: [p.strain], y: [p.stress_mpa],
                   mode: "markers", marker: { symbol: p.symbol, size: 13, color: "#111" } });
   }
-  for (const line of PAPER_REFERENCE.peakStrains) {
+  for (const line of references.peakStrains) {
     traces.push({ name: `${line.label} peak strain ${line.strain}`, x: [line.strain, line.strain], y: [0, top * 1.05],
                   mode: "lines", line: { color: line.color, dash: "dash", width: 1.5 } });
   }

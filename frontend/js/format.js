@@ -27,9 +27,9 @@ export function date(iso) {
                                            hour: "2-digit", minute: "2-digit" });
 }
 
-export function size(spec) {
-  const g = spec && spec.geometry;
-  return g ? `${number(g.width_mm)} × ${number(g.height_mm)} mm` : "–";
+// A run's specimen size (RunBrief's width_mm and height_mm).
+export function size(run) {
+  return run && run.width_mm != null ? `${number(run.width_mm)} × ${number(run.height_mm)} mm` : "–";
 }
 
 // A tiny element builder: el("td", {class: "x", text: "y"}, child, ...).

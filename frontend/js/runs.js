@@ -7,7 +7,6 @@ import * as selection from "./selection.js";
 
 const STATUSES = ["queued", "running", "finished", "failed", "canceled"];
 const POLL_MS = 1500;
-const sizes = new Map(); // run id -> "W × H mm" (specs never change)
 
 export async function mount(container, { params }) {
   let stopped = false, timer = null, debounce = null;
@@ -102,7 +101,6 @@ export async function mount(container, { params }) {
       el("button", { type: "button", class: "secondary", id: "page-next", text: "Next page", disabled: state.offset + state.limit >= page.count,
                      onclick: () => { state.offset += state.limit; load(); } }));
     updateSelectionBar();
-    fillSizes(page.data);
   }
 
   function row(run, checked) {
@@ -114,20 +112,11 @@ export async function mount(container, { params }) {
       el("td", {}, box),
       el("td", {}, el("a", { href: `#/run/${run.id}`, text: name }), run.tags.length ? el("span", { class: "tags" }, " ", tagNodes(run.tags)) : null),
       el("td", { text: run.preset || "–" }),
-      el("td", { class: "size", "data-size-for": run.id, text: sizes.get(run.id) || "…" }),
+      el("td", { class: "size", text: size(run) }),
       el("td", {}, statusCell(run)),
       el("td", { class: "num", text: fixed(s.peak_stress_mpa, 2) }),
       el("td", { class: "num", text: number(s.strain_at_peak, 4) }),
       el("td", { text: date(run.created_at) }));
-  }
-
-  // The listing has no spec: the size comes from each run's record, fetched once per run.
-  async function fillSizes(runs) {
-    await Promise.all(runs.filter((r) => !sizes.has(r.id)).map(async (r) => {
-      try { sizes.set(r.id, size((await api.run(r.id)).spec)); } catch { sizes.set(r.id, "–"); }
-    }));
-    if (stopped) return;
-    tbody.querySelectorAll("[data-size-for]").forEach((td) => { td.textContent = sizes.get(td.dataset.sizeFor) || "–"; });
   }
 
   updateSelectionBar();

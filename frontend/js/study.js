@@ -6,7 +6,7 @@
 // "Compare the finished runs" opens their curves on the Compare page.
 
 import { api } from "./api.js";
-import { plotlyReady } from "./curve_plot.js";
+import { loadPlotly, purgePlot } from "./curve_plot.js";
 import { el, errorText, fixed, number } from "./format.js";
 
 const POLL_MS = 1500;
@@ -70,13 +70,15 @@ export async function mount(container, { arg }) {
     const key = finishedIds.join(",");
     if (!finishedIds.length || key === drawn) return;
     drawn = key;
-    if (!plotlyReady()) plot.replaceChildren(el("p", { class: "error", text: "plotly.js is not available at /vendor/plotly.min.js." }));
-    else if (study.kind === "convergence") drawConvergence(plot, study);
-    else drawPoints(plot, study);
+    loadPlotly().then(() => {
+      if (stopped) return;
+      if (study.kind === "convergence") drawConvergence(plot, study);
+      else drawPoints(plot, study);
+    }, (error) => plot.replaceChildren(el("p", { class: "error", text: errorText(error) })));
   }
 
   await load();
-  return () => { stopped = true; clearTimeout(timer); };
+  return () => { stopped = true; clearTimeout(timer); purgePlot(plot); };
 }
 
 function statisticsTable(statistics) {

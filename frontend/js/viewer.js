@@ -4,9 +4,10 @@
 
 import { api } from "./api.js";
 import { renderColorbar } from "./colorbar.js";
-import { moveMarker, onCurveClick, plotRunCurve, plotlyReady } from "./curve_plot.js";
+import { loadPlotly, moveMarker, onCurveClick, plotRunCurve, purgePlot } from "./curve_plot.js";
 import { date, duration, el, errorText, fixed, number, size, tagNodes } from "./format.js";
 import { AGGREGATE_COLORS, MeshCanvas, MORTAR_COLOR } from "./mesh_canvas.js";
+import { paperPoint } from "./paper.js";
 
 const POLL_MS = 1000;
 const PLAY_MS = 300;
@@ -51,7 +52,7 @@ export async function mount(container, { arg: id, params }) {
     if (stopped) return;
     heading.textContent = run.name || run.spec.name || `Run ${run.id.slice(0, 8)}`;
     meta.replaceChildren(...[
-      el("span", { text: `${size(run.spec)}` }), " · ",
+      el("span", { text: size(run) }), " · ",
       el("span", { text: run.preset ? `preset ${run.preset}` : "no preset" }), " · ",
       el("span", { text: `submitted ${date(run.created_at)}` }), " · ",
       el("code", { text: run.id }),
@@ -129,6 +130,8 @@ function summarySection(run) {
 
 async function showResults(body, run) {
   body.replaceChildren(el("p", { class: "status-line", role: "status", text: "Loading the mesh, curve and frames …" }));
+  const plotly = loadPlotly(); // downloads beside the results; the mesh is drawn first
+  plotly.catch(() => {});      // shown where the plot would be
   let mesh, curve, frames;
   try {
     [mesh, curve, frames] = await Promise.all([api.mesh(run.id), api.curve(run.id), api.frames(run.id)]);
@@ -139,7 +142,7 @@ async function showResults(body, run) {
   frames = frames.data;
   const viewer = new RunViewer(body, run, mesh, curve, frames);
   window.mesocreteViewer = viewer; // for the browser tests and the console
-  await viewer.start();
+  await viewer.start(plotly);
   return viewer;
 }
 
@@ -198,27 +201,30 @@ class RunViewer {
     this.initialFrame = peak >= 0 ? peak : Math.max(0, n - 1);
   }
 
-  async start() {
-    const n = this.frames.length;
-    // The colour scale's top: the widest crack of the last frame (cracks grow with load).
-    if (n) {
-      const last = await this.frame(n - 1);
-      let top = 0;
-      for (const w of last.crack_width) if (w > top) top = w;
-      this.meshCanvas.scaleMax = top > 0 ? top : 1e-2;
-    }
+  async start(plotly) {
+    // The colour scale's top: the widest crack of any frame, from the frame list.
+    const top = Math.max(0, ...this.frames.map((f) => f.max_crack_width_mm));
+    this.meshCanvas.scaleMax = top > 0 ? top : 1e-2;
     this.bind();
     this.updateColorbar();
-    if (plotlyReady()) {
-      await plotRunCurve(this.plot, this.curve, this.frames, { preset: this.run.preset });
-      onCurveClick(this.plot, (strain) => this.jumpToStrain(strain));
-    } else {
-      this.plot.replaceChildren(el("p", { class: "error", text: "plotly.js is not available at /vendor/plotly.min.js." }));
-    }
     await this.show(this.initialFrame);
     this.firstDrawAt = performance.now(); // ms since navigation: fetch + parse + draw
     this.canvas.dataset.firstDrawAt = this.firstDrawAt.toFixed(0);
+    await this.drawCurve(plotly);
     this.prefetch();
+  }
+
+  async drawCurve(plotly) {
+    try {
+      const [, reference] = await Promise.all([plotly, paperPoint(this.run.preset).catch(() => null)]);
+      if (this.destroyed) return;
+      await plotRunCurve(this.plot, this.curve, this.frames, { reference });
+      onCurveClick(this.plot, (strain) => this.jumpToStrain(strain));
+      if (this.frames.length) moveMarker(this.plot, this.frames[this.index]);
+      this.plot.dataset.drawnAt = performance.now().toFixed(0);
+    } catch (error) {
+      this.plot.replaceChildren(el("p", { class: "error", text: errorText(error) }));
+    }
   }
 
   bind() {
@@ -227,7 +233,8 @@ class RunViewer {
     const options = () => this.meshCanvas.setOptions({
       magnification: this.magnification.value, threshold: this.threshold.value,
       showOutlines: { auto: "auto", on: true, off: false }[this.outlines.value] });
-    this.magnification.addEventListener("input", options);
+    // A magnification needs the current frame's displacements (loaded on demand).
+    this.magnification.addEventListener("input", () => { options(); if (this.deforms()) this.show(this.index); });
     this.threshold.addEventListener("input", () => { options(); this.updateColorbar(); });
     this.outlines.addEventListener("change", options);
   }
@@ -236,19 +243,30 @@ class RunViewer {
     renderColorbar(this.colorbar, this.meshCanvas.classBounds(), this.meshCanvas.scaleMax);
   }
 
+  deforms() { return Number(this.magnification.value) > 0; }
+
+  // One array of a frame ("crack_width" or "displacement"), fetched once as float32.
+  array(index, name) {
+    const key = `${index}:${name}`;
+    if (!this.cache.has(key)) {
+      const promise = api.frameArray(this.run.id, index, name);
+      this.cache.set(key, promise);
+      promise.catch(() => this.cache.delete(key));
+    }
+    return this.cache.get(key);
+  }
+
+  // What the canvas draws: the crack widths, and the displacements only when deformed.
   async frame(index) {
-    if (this.cache.has(index)) return this.cache.get(index);
-    const promise = api.frame(this.run.id, index).then((f) => ({
-      ...f, crack_width: Float32Array.from(f.crack_width), displacement: Float64Array.from(f.displacement) }));
-    this.cache.set(index, promise);
-    promise.catch(() => this.cache.delete(index));
-    return promise;
+    const [crack_width, displacement] = await Promise.all([
+      this.array(index, "crack_width"), this.deforms() ? this.array(index, "displacement") : null]);
+    return { ...this.frames[index], crack_width, displacement };
   }
 
   async prefetch() {
     for (let k = 0; k < this.frames.length; k++) {
       if (this.destroyed) return;
-      try { await this.frame(k); } catch { /* shown when the frame is chosen */ }
+      try { await this.array(k, "crack_width"); } catch { /* shown when the frame is chosen */ }
     }
   }
 
@@ -320,6 +338,7 @@ class RunViewer {
     this.destroyed = true;
     this.stopPlaying();
     this.meshCanvas.destroy();
+    purgePlot(this.plot);
     if (window.mesocreteViewer === this) delete window.mesocreteViewer;
   }
 }

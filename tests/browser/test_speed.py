@@ -46,8 +46,11 @@ MEASURE_JS = r"""async (runId) => {
   result.slider_all_cracks_ms = await moves(12);
   mc.setOptions({ showOutlines: true });            // + all 20 000 cell outlines
   result.slider_outlines_ms = await moves(8);
+  viewer.magnification.value = '200';              // the viewer now loads displacements too
+  await Promise.all([...Array(n).keys()].map((k) => viewer.frame(k)));
   mc.setOptions({ showOutlines: 'auto', magnification: 200 });   // deformed: rebuild every cell
   result.slider_deformed_ms = await moves(8);
+  viewer.magnification.value = '0';
   mc.setOptions({ magnification: 0, threshold: 1e-5 });
 
   // First draw: parse the mesh JSON, build the batches, draw mesh + cracks, rasterise.

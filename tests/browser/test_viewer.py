@@ -108,7 +108,8 @@ def test_deformation_zoom_and_downloads(page, live, finished_runs):
     open_run(page, finished_runs[1])
     before = page.evaluate(SNAPSHOT_JS, "#mesh-canvas")
     page.get_by_label("Deformation ×").fill("150")
-    page.wait_for_timeout(100)
+    # The displacements load on demand; the canvas redraws deformed when they arrive.
+    page.wait_for_function("() => window.mesocreteViewer.meshCanvas.deformed()")
     deformed = page.evaluate(SNAPSHOT_JS, "#mesh-canvas")
     assert page.evaluate(DIFF_JS, [before, deformed]) > 500
     screenshot(page, "run-viewer-deformed")
