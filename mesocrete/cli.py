@@ -22,6 +22,7 @@ from pydantic import ValidationError
 
 from .presets import PAPER_SPECIMENS, preset
 from .spec import SpecimenSpec
+from .validation_messages import message as validation_message
 
 EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
@@ -36,7 +37,7 @@ def describe_validation_error(error: ValidationError) -> str:
     lines = []
     for item in error.errors():
         location = ".".join(str(part) for part in item["loc"]) or "(spec)"
-        message = item["msg"].removeprefix("Value error, ")
+        message = validation_message(item)
         if item["type"] not in ("missing", "extra_forbidden") and "input" in item \
                 and not isinstance(item["input"], (dict, list)):
             message += f" (got {item['input']!r})"

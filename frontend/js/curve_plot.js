@@ -2,7 +2,10 @@
 // plotly Python package). Compression positive (DESIGN §2). plotly.js is 4.8 MB: only a
 // page that draws a plot loads it (loadPlotly), and a page purges its plots when left.
 
-export const PLOTLY_URL = "vendor/plotly.min.js";
+// The version of the pinned plotly package's plotly.js (tests check it against the
+// served file); in the URL, so a browser's cached copy never outlives a version bump.
+export const PLOTLY_JS_VERSION = "4.1.1";
+export const PLOTLY_URL = `vendor/plotly.min.js?v=${PLOTLY_JS_VERSION}`;
 let loading = null;
 
 function plotlyReady() { return typeof window.Plotly !== "undefined"; }

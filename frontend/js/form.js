@@ -231,7 +231,7 @@ class SpecForm {
     const messages = new Map();
     for (const item of detail) {
       const loc = (item.loc || []).slice(item.loc && item.loc[0] === prefix ? 1 : 0).map(String);
-      const message = String(item.msg || "invalid").replace(/^Value error, /, "");
+      const message = String(item.msg || "invalid"); // the API strips pydantic's "Value error, "
       let path = loc.join(".");
       while (path && !this.fields.has(path) && !this.groups.has(path)) path = path.split(".").slice(0, -1).join(".");
       if (!path) { unplaced.push({ loc, message }); continue; }

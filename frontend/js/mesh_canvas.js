@@ -48,8 +48,7 @@ export class MeshCanvas {
     this.cellVertices = Int32Array.from(mesh.cells.vertex_indices);
     this.centroid = Float64Array.from(mesh.cells.centroid);
     this.nCells = this.offsets.length - 1;
-    const phaseNames = mesh.cells.phase_names || ["mortar", "aggregate"];
-    const aggregatePhase = phaseNames.indexOf("aggregate");
+    const aggregatePhase = mesh.cells.phase_names.indexOf("aggregate"); // the API's names
     const phase = mesh.cells.phase, aggregate = mesh.cells.aggregate;
     // Colour group per cell: 0 mortar, 1 + (aggregate id mod palette) otherwise.
     const groups = AGGREGATE_COLORS.length + 1;

@@ -69,4 +69,4 @@ def test_plot_pages_load_plotly_and_purge_their_plots_when_left(page, live, fini
         page.wait_for_selector("#runs-table")
         assert page.evaluate("window.__purged") == [plot.lstrip("#")]
     loads = [p for p in api_paths(page) if "plotly" in p]
-    assert loads == ["/vendor/plotly.min.js"], loads   # once, for both pages
+    assert len(loads) == 1 and loads[0].startswith("/vendor/plotly.min.js?v="), loads  # once
