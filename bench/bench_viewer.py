@@ -212,6 +212,25 @@ def _load_rows(page_name: str, now: list[dict], before: list[dict] | None, rev: 
     return out
 
 
+def _frame_payload_rows(http, base: str, run_id: str) -> list[Row]:
+    """Bytes on the wire of one frame (the peak's) in the JSON form the viewer read before
+    and as the float32 arrays it reads now."""
+    frames = http.get(f"{base}/api/simulations/{run_id}/frames").json()["data"]
+    index = next((f["index"] for f in frames if f["is_peak"]), frames[-1]["index"])
+    url = f"{base}/api/simulations/{run_id}/frames/{index}"
+    sizes = {}
+    for name, path in (("JSON (crack width and displacement)", ""),
+                       ("crack_width, float32", "/crack_width"),
+                       ("displacement, float32", "/displacement")):
+        response = http.get(url + path, headers={"Accept-Encoding": "gzip"})
+        response.raise_for_status()
+        sizes[name] = (response.num_bytes_downloaded, len(response.content))
+    json_size = sizes["JSON (crack width and displacement)"][0]
+    return [Row("viewer", f"one frame of {C1}: {name}", wire / 1e3, "kB", wire / json_size,
+                f"frame {index}, {raw / 1e3:.1f} kB before gzip; ratio vs the JSON frame")
+            for name, (wire, raw) in sizes.items()]
+
+
 def rows(quick: bool = False, before_rev: str | None = BEFORE_REV) -> list[Row]:
     if not os.path.exists(CHROMIUM):
         return _not_measured(f"{CHROMIUM} missing (scripts/ensure-chromium.sh)")
@@ -252,6 +271,7 @@ def rows(quick: bool = False, before_rev: str | None = BEFORE_REV) -> list[Row]:
                     if time.monotonic() > deadline:
                         raise RuntimeError(f"run {run_id} did not finish in 900 s")
                     time.sleep(1)
+            out += _frame_payload_rows(http, base, ids[C1])
             with sync_playwright() as playwright:
                 browser = playwright.chromium.launch(
                     executable_path=CHROMIUM, headless=True,
