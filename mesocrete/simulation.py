@@ -1,7 +1,7 @@
 """simulate(spec): the whole run — geometry, network, solver, summary.
 
 The one entry point the CLI and the worker call. Talks to the world only through the
-on_progress / on_frame callbacks (STYLE principle 6).
+on_progress callback (STYLE principle 6).
 """
 
 from __future__ import annotations
@@ -13,14 +13,14 @@ from .cracks import summary_patterns
 from .geometry import build_mesh
 from .mechanics.network import build_network
 from .mechanics.result import SimulationResult
-from .mechanics.solver import FrameCallback, ProgressCallback, SolverError, solve
+from .mechanics.solver import ProgressCallback, SolverError, solve
 from .spec import SpecimenSpec
 
 __all__ = ["simulate", "warm_up", "SolverError"]
 
 
-def simulate(spec: SpecimenSpec, *, on_progress: ProgressCallback | None = None,
-             on_frame: FrameCallback | None = None) -> SimulationResult:
+def simulate(spec: SpecimenSpec, *,
+             on_progress: ProgressCallback | None = None) -> SimulationResult:
     started = time.perf_counter()
     if on_progress is not None:
         on_progress({"fraction": 0.0, "strain": 0.0, "stress_mpa": 0.0, "elapsed_s": 0.0,
@@ -28,7 +28,7 @@ def simulate(spec: SpecimenSpec, *, on_progress: ProgressCallback | None = None,
     mesh = build_mesh(spec)
     network = build_network(mesh, spec)
     mesh_time = time.perf_counter() - started
-    output = solve(mesh, network, spec, on_progress=on_progress, on_frame=on_frame)
+    output = solve(mesh, network, spec, on_progress=on_progress)
     wall = time.perf_counter() - started
     curve = output.curve
     peak_stress, strain_at_peak, _ = analysis.peak(curve)

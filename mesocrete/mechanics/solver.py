@@ -54,7 +54,6 @@ HARD_NEWTON_ITERATIONS = 8
 FALLBACK_TOLERANCE_FACTOR = 100.0
 
 ProgressCallback = Callable[[dict], None]
-FrameCallback = Callable[[Frame], None]
 
 
 @contextlib.contextmanager
@@ -153,14 +152,13 @@ class _Counters:
 
 
 def solve(mesh: Mesh, network: Network, spec: SpecimenSpec, *,
-          on_progress: ProgressCallback | None = None,
-          on_frame: FrameCallback | None = None) -> SolveOutput:
+          on_progress: ProgressCallback | None = None) -> SolveOutput:
     """Load the specimen in displacement control until the spec's question is answered."""
     with _thread_limit(network):
-        return _solve(mesh, network, spec, on_progress, on_frame)
+        return _solve(mesh, network, spec, on_progress)
 
 
-def _solve(mesh, network, spec, on_progress, on_frame) -> SolveOutput:
+def _solve(mesh, network, spec, on_progress) -> SolveOutput:
     solver, loading = spec.solver, spec.loading
     state = SolverState.zeros(network)
     explicit: ExplicitMethod | None = None
@@ -232,8 +230,6 @@ def _solve(mesh, network, spec, on_progress, on_frame) -> SolveOutput:
                 keeper.add(frame)
             if is_peak:
                 keeper.peak = Frame(**{**frame.__dict__, "is_peak": True})
-            if on_frame is not None:
-                on_frame(frame)
         if stop.max_strain_before_peak:
             warnings.append(f"reached max_strain {loading.max_strain:g} before the peak")
         elapsed = time.perf_counter() - started

@@ -54,6 +54,7 @@ from ..geometry.sampling import sample_nuclei
 from ..geometry.voronoi import bounded_voronoi
 from ..mechanics.network import build_network
 from ..mechanics.solver import SolverError, solve
+from ..validation_messages import message
 from ..spec import MAX_CELLS, SpecimenSpec
 
 #: A solved case must close its energy balance to this (|W − ΣE| / W, -).
@@ -237,7 +238,7 @@ def validation_case(name: str, data: dict) -> CaseOutcome:
     try:
         spec = SpecimenSpec.model_validate(data)
     except ValidationError as error:
-        messages = "; ".join(e["msg"].removeprefix("Value error, ") for e in error.errors())
+        messages = "; ".join(message(e) for e in error.errors())
         return CaseOutcome(name=name, outcome="refused", message=messages,
                            wall_time_s=time.perf_counter() - started)
     estimate = spec.geometry.estimated_cells
@@ -344,8 +345,3 @@ def case(name: str) -> HardCase:
 
 def run_case(name: str) -> CaseOutcome:
     return case(name).run()
-
-
-def run_all(names: list[str] | None = None, slow: bool = True) -> list[CaseOutcome]:
-    return [hard_case.run() for hard_case in CASES
-            if (names is None or hard_case.name in names) and (slow or not hard_case.slow)]

@@ -25,14 +25,6 @@ def full_runs():
     return {name: simulate(preset(name)) for name in ("C1", "C2")}
 
 
-#: Paper-table entries this model misses, reported in the README and the issue note. A
-#: miss not listed here fails; a listed one that starts to pass fails too (strict), so the
-#: list has to follow the model. Empty since the shear constants were calibrated on C2
-#: (cohesion 1.5 f_t lost over 0.3 mm of slip, docs/CALIBRATION.md); with the former ones
-#: (2 f_t over 0.02 mm) C1's strength and both strains at peak missed.
-KNOWN_MISSES: set[tuple[str, str]] = set()
-
-
 @pytest.mark.parametrize("quantity, tolerance", [("peak_stress_mpa", STRENGTH_TOLERANCE),
                                                  ("strain_at_peak", STRAIN_TOLERANCE)])
 @pytest.mark.parametrize("name", ["C1", "C2"])
@@ -42,14 +34,8 @@ def test_paper_table(full_runs, name, quantity, tolerance):
     error = measured / paper - 1
     print(f"{name} {quantity}: {measured:.6g} (paper {paper}, {error:+.1%}, "
           f"target ±{tolerance:.0%})")
-    within = abs(error) <= tolerance
-    if (name, quantity) in KNOWN_MISSES:
-        if within:
-            pytest.fail(f"{name} {quantity} now meets the paper ({error:+.1%}): "
-                        "remove it from KNOWN_MISSES")
-        pytest.xfail(f"{name} {quantity}: {measured:.6g} vs paper {paper} ({error:+.1%}, "
-                     f"target ±{tolerance:.0%})")
-    assert within, f"{name} {quantity}: {measured:.6g} vs paper {paper} ({error:+.1%})"
+    assert abs(error) <= tolerance, \
+        f"{name} {quantity}: {measured:.6g} vs paper {paper} ({error:+.1%})"
 
 
 def test_full_run_energy_balance_with_cracking_and_plasticity(full_runs):
