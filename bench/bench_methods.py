@@ -22,10 +22,7 @@ CASES = (("C3 to the peak", "C3", "peak"), ("C2 to the peak", "C2", "peak"))
 
 
 def _spec(name: str, deliver: str, method: str) -> SpecimenSpec:
-    data = preset(name).model_dump(mode="json")
-    data["loading"]["deliver"] = deliver
-    data["solver"]["method"] = method
-    return SpecimenSpec.model_validate(data)
+    return preset(name).with_values({"loading.deliver": deliver, "solver.method": method})
 
 
 def rows(quick: bool = False, repeats: int = 3) -> list[Row]:

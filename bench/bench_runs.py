@@ -30,9 +30,8 @@ def rows(quick: bool = False, only: list[str] | None = None) -> list[Row]:
     runs = [(name, name, preset(name), "") for name in names]
     if "C2" in names:
         c2 = next(spec for name, _, spec, _ in runs if name == "C2")
-        loading = c2.loading.model_copy(update={"max_strain": TO_STOP_FRACTION_MAX_STRAIN})
         runs.append(("C2", f"C2 to {c2.loading.stop_stress_fraction:g} × peak",
-                     c2.model_copy(update={"loading": loading}),
+                     c2.with_values({"loading.max_strain": TO_STOP_FRACTION_MAX_STRAIN}),
                      f", max strain {TO_STOP_FRACTION_MAX_STRAIN:g}"))
     out, baseline = [], None
     for name, title, spec, change in runs:

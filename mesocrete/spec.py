@@ -11,7 +11,8 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from typing import Annotated, Literal
+from collections.abc import Mapping
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -315,11 +316,46 @@ class SpecimenSpec(_Model):
     def spec_hash(self) -> str:
         return hash_canonical(self.canonical_json())
 
+    def with_values(self, changes: Mapping[str, Any]) -> "SpecimenSpec":
+        """A variant of this spec: each dotted path (e.g. "materials.mortar.
+        tensile_strength_mpa") set to its value, validated like any spec.
+
+        The one way variants are made (studies, CLI overrides, tests, benchmarks). Raises
+        UnknownFieldError for a path that is not a field of the spec, pydantic's
+        ValidationError for a value the field refuses."""
+        data = self.model_dump(mode="json")
+        for path, value in changes.items():
+            *parents, leaf = path.split(".")
+            node = data
+            for key in parents:
+                if not isinstance(node.get(key), dict):
+                    raise UnknownFieldError(path)
+                node = node[key]
+            if leaf not in node or isinstance(node[leaf], dict):
+                raise UnknownFieldError(path)
+            node[leaf] = value
+        return SpecimenSpec.model_validate(data)
+
+    def value(self, path: str) -> Any:
+        """The value of one dotted path (see with_values)."""
+        node: Any = self.model_dump(mode="json")
+        for key in path.split("."):
+            if not isinstance(node, dict) or key not in node:
+                raise UnknownFieldError(path)
+            node = node[key]
+        return node
+
     def with_seed(self, seed: int) -> "SpecimenSpec":
-        return self.model_copy(update={"geometry": self.geometry.model_copy(update={"seed": seed})})
+        return self.with_values({"geometry.seed": seed})
 
     def with_deliver(self, deliver: str) -> "SpecimenSpec":
-        """The same specimen run only as far as `deliver` asks (validated)."""
-        return SpecimenSpec.model_validate(
-            {**self.model_dump(mode="json"),
-             "loading": {**self.loading.model_dump(mode="json"), "deliver": deliver}})
+        """The same specimen run only as far as `deliver` asks."""
+        return self.with_values({"loading.deliver": deliver})
+
+
+class UnknownFieldError(ValueError):
+    """A dotted path that names no field of SpecimenSpec."""
+
+    def __init__(self, path: str):
+        super().__init__(f"{path!r} is not a field of the spec")
+        self.path = path

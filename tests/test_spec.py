@@ -6,7 +6,7 @@ import pytest
 from pydantic import ValidationError
 
 from mesocrete import SpecimenSpec, preset, preset_names
-from mesocrete.spec import MAX_CELLS
+from mesocrete.spec import MAX_CELLS, UnknownFieldError
 
 
 def build(**sections) -> SpecimenSpec:
@@ -108,3 +108,21 @@ def test_hash_ignores_the_name_and_follows_the_seed():
     assert a.spec_hash() == b.spec_hash()
     assert a.with_seed(1).spec_hash() != a.spec_hash()
     assert SpecimenSpec.model_validate_json(a.canonical_json()).spec_hash() == a.spec_hash()
+
+
+def test_variants_by_dotted_path_are_validated():
+    base = SpecimenSpec()
+    variant = base.with_values({"materials.mortar.tensile_strength_mpa": 4.0,
+                                "loading.deliver": "peak"})
+    assert variant.materials.mortar.tensile_strength_mpa == 4.0
+    assert variant.loading.deliver == "peak"
+    assert variant.value("materials.mortar.tensile_strength_mpa") == 4.0
+    assert base.materials.mortar.tensile_strength_mpa == 3.48       # a copy, base unchanged
+    with pytest.raises(UnknownFieldError, match="materials.mortar.strength"):
+        base.with_values({"materials.mortar.strength": 4.0})
+    with pytest.raises(UnknownFieldError):
+        base.with_values({"materials.mortar": 4.0})                  # a section, not a field
+    with pytest.raises(ValidationError, match="tensile_strength_mpa"):
+        base.with_values({"materials.mortar.tensile_strength_mpa": -1.0})
+    with pytest.raises(ValidationError):
+        base.with_seed(-1)

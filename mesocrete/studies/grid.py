@@ -110,35 +110,35 @@ class ConvergenceGrid:
         return sorted(points, key=lambda p: -setting(p.spec, factor))
 
 
+#: The spec field of each factor (dotted path, SpecimenSpec.with_values).
+FACTOR_FIELDS = {"cell_size": "geometry.cell_size_mm",
+                 "strain_increment": "loading.strain_increment",
+                 "tolerance": "solver.tolerance",
+                 "time_step_safety": "solver.time_step_safety"}
+
+
+def _field(factor: str) -> str:
+    if factor not in FACTOR_FIELDS:
+        raise KeyError(f"unknown factor {factor!r}; factors: {', '.join(FACTORS)}")
+    return FACTOR_FIELDS[factor]
+
+
 def setting(spec: SpecimenSpec, factor: str) -> float:
     """The spec's value of one factor (spec units)."""
     if factor == "cell_size":
         return spec.geometry.mean_cell_size_mm
-    if factor == "strain_increment":
-        return spec.loading.strain_increment
-    if factor == "tolerance":
-        return spec.solver.tolerance
-    if factor == "time_step_safety":
-        return spec.solver.time_step_safety
-    raise KeyError(f"unknown factor {factor!r}; factors: {', '.join(FACTORS)}")
+    return spec.value(_field(factor))
 
 
 def with_setting(spec: SpecimenSpec, factor: str, value: float) -> SpecimenSpec:
     """A copy of the spec with one factor set (validated like any spec)."""
-    data = spec.model_dump(mode="json")
+    changes = {_field(factor): float(value)}
     if factor == "cell_size":
-        data["geometry"].update(cell_size_mm=float(value), n_cells=None)
+        changes["geometry.n_cells"] = None
     elif factor == "strain_increment":
         ratio = spec.loading.min_strain_increment / spec.loading.strain_increment
-        data["loading"].update(strain_increment=float(value),
-                               min_strain_increment=float(value * ratio))
-    elif factor == "tolerance":
-        data["solver"]["tolerance"] = float(value)
-    elif factor == "time_step_safety":
-        data["solver"]["time_step_safety"] = float(value)
-    else:
-        raise KeyError(f"unknown factor {factor!r}; factors: {', '.join(FACTORS)}")
-    return SpecimenSpec.model_validate(data)
+        changes["loading.min_strain_increment"] = float(value * ratio)
+    return spec.with_values(changes)
 
 
 def factor_levels(spec: SpecimenSpec, factor: str, quick: bool = False) -> list[float]:
@@ -182,11 +182,9 @@ def method_points(base: SpecimenSpec) -> list[StudyPoint]:
     The solver reference is always explicit (its finest settings)."""
     other = "implicit" if base.solver.method == "explicit" else "explicit"
     field_name = "residual_tolerance" if other == "implicit" else "tolerance"
-    data = base.model_dump(mode="json")
-    data["solver"]["method"] = other
-    as_is = SpecimenSpec.model_validate(data)
-    data["solver"][field_name] = getattr(as_is.solver, field_name) * METHOD_TOLERANCE_FACTOR
-    tighter = SpecimenSpec.model_validate(data)
+    as_is = base.with_values({"solver.method": other})
+    tighter = as_is.with_values({f"solver.{field_name}": as_is.value(f"solver.{field_name}")
+                                 * METHOD_TOLERANCE_FACTOR})
     return [StudyPoint(f"method={other}", "method", None, as_is, ("method",)),
             StudyPoint(f"method={other}, {field_name}×{METHOD_TOLERANCE_FACTOR:g}", "method",
                        None, tighter, ("method",))]
@@ -200,10 +198,7 @@ def convergence_grid(spec: SpecimenSpec, quick: bool = False) -> ConvergenceGrid
     or 'modulus' run is the first part of it (the solver's path does not depend on what
     is delivered, only where it stops), so one run answers all three questions.
     """
-    data = spec.model_dump(mode="json")
-    data["loading"]["deliver"] = "full"
-    data["loading"]["n_frames"] = 0
-    base = SpecimenSpec.model_validate(data)
+    base = spec.with_values({"loading.deliver": "full", "loading.n_frames": 0})
 
     points = [StudyPoint("default", None, None, base, ("default",))]
     for factor in FACTORS:

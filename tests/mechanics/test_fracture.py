@@ -145,14 +145,11 @@ def test_aggregate_distribution_has_little_effect_on_strength():
 def test_strength_converges_with_the_loading_rate():
     """Halving the load increments (and the plate's speed within them) changes the strength
     by less than 2 %."""
-    base = preset("C2")
-    base = base.model_copy(update={"loading": base.loading.model_copy(update={"deliver": "peak"})})
-    halved = base.model_copy(update={
-        "loading": base.loading.model_copy(update={
-            "strain_increment": base.loading.strain_increment / 2,
-            "min_strain_increment": base.loading.min_strain_increment / 2}),
-        "solver": base.solver.model_copy(update={
-            "plate_step_fraction": base.solver.plate_step_fraction / 2})})
+    base = preset("C2").with_deliver("peak")
+    halved = base.with_values({
+        "loading.strain_increment": base.loading.strain_increment / 2,
+        "loading.min_strain_increment": base.loading.min_strain_increment / 2,
+        "solver.plate_step_fraction": base.solver.plate_step_fraction / 2})
     coarse = simulate(base).summary["peak_stress_mpa"]
     fine = simulate(halved).summary["peak_stress_mpa"]
     print(f"strength {coarse:.3f} MPa, halved increments {fine:.3f} MPa")

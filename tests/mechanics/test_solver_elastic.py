@@ -112,8 +112,7 @@ def test_rigid_motions_strain_no_spring(aggregate_network):
 
 def test_time_step_above_the_stable_limit_is_refused(mortar_network):
     spec, mesh, network = mortar_network
-    unstable = spec.model_copy(update={"solver": spec.solver.model_copy(
-        update={"time_step_safety": 1.5})})
+    unstable = spec.with_values({"solver.time_step_safety": 1.5})
     from mesocrete.mechanics.solver import solve
     with pytest.raises(SolverError, match="stable limit"):
         solve(mesh, network, unstable)
