@@ -19,6 +19,10 @@ from mesocrete.spec import SpecimenSpec
 
 #: (label, preset, loading.deliver): small enough for `make bench` on 2 cores.
 CASES = (("C3 to the peak", "C3", "peak"), ("C2 to the peak", "C2", "peak"))
+#: The elastic stage (deliver 'modulus', six increments) of C1-sized specimens at these
+#: cell sizes (about 1 200, 5 000, 20 000 and 50 000 cells): how the cost of an increment
+#: grows with the cell count for both methods.
+SCALING_CELL_SIZES_MM = (4.0, 2.0, 1.0, 0.63)
 
 
 def _spec(name: str, deliver: str, method: str) -> SpecimenSpec:
@@ -47,4 +51,26 @@ def rows(quick: bool = False, repeats: int = 3) -> list[Row]:
                          f"explicit fallbacks {len(summary['explicit_fallback_increments'])}")
             out.append(Row("methods", f"{label}, {method}", wall, "s", wall / baseline,
                            note + f"; median of {len(times)}; ratio vs explicit, same run"))
+    out.extend(scaling_rows(SCALING_CELL_SIZES_MM[:2] if quick else SCALING_CELL_SIZES_MM))
+    return out
+
+
+def scaling_rows(cell_sizes) -> list[Row]:
+    out = []
+    for size in cell_sizes:
+        baseline = None
+        for method in ("explicit", "implicit"):
+            spec = preset("C1").with_values({"geometry.cell_size_mm": size,
+                                             "loading.deliver": "modulus",
+                                             "loading.n_frames": 0, "solver.method": method})
+            started = time.perf_counter()
+            summary = simulate(spec).summary
+            wall = time.perf_counter() - started
+            solve = summary["solve_time_s"]
+            baseline = solve if method == "explicit" else baseline
+            out.append(Row("methods", f"C1 elastic stage, {summary['n_cells']} cells, {method}",
+                           solve, "s", solve / baseline,
+                           f"solve time of {summary['n_increments']} increments (whole run "
+                           f"{wall:.1f} s); {summary['steps']} spring passes; ratio vs "
+                           "explicit, same run"))
     return out

@@ -133,10 +133,9 @@ class Materials(_Model):
     mortar: Mortar = Mortar()
     aggregate_elastic_modulus_mpa: float = Field(
         21876.0, gt=0, le=1e7,
-        description="Aggregate modulus (MPa). Paper §3.1: 'the same equations as used for "
-                    "mortar springs are adopted to represent the material properties of the "
-                    "aggregates' and Table 2 gives one E, so the default is the mortar's; "
-                    "aggregates differ by never cracking. Real crushed stone is 40–70 GPa.")
+        description="Aggregate modulus (MPa). Default: the mortar's (paper §3.1 uses the "
+                    "mortar's equations for aggregates and Table 2 gives one E); real "
+                    "crushed stone is 40–70 GPa.")
     aggregate_poisson_ratio: float = Field(
         0.18, ge=0, lt=0.5, description="Aggregate Poisson's ratio (-), default as mortar.")
     interface_strength_factor: float = Field(
@@ -164,8 +163,7 @@ class Materials(_Model):
         0.3, gt=0, le=10.0,
         description="Plastic shear slip at which the cohesion of a mortar or interface "
                     "spring is exhausted (mm); the cohesion decays linearly with slip. "
-                    "The slow loss (0.3 mm) makes the sliding before the peak bend the "
-                    "curve as in the paper (docs/CALIBRATION.md).")
+                    "Calibrated once on C2 with cohesion_factor (docs/CALIBRATION.md).")
     residual_friction_angle_deg: float = Field(
         10.0, ge=0, lt=89,
         description="Friction angle kept by a cracked spring (deg).")
@@ -204,10 +202,9 @@ class Loading(_Model):
                     "peak (-).")
     max_strain: float = Field(
         0.006, gt=0, le=0.2,
-        description="Stop at this axial strain in any case (-). About three times the "
-                    "strain at peak: C2 falls below 0.3 × peak near 0.0058 and its cracks "
-                    "have joined into bands; the last part of the softening branch costs "
-                    "the most relaxation to follow.")
+        description="Stop at this axial strain in any case (-): about three times the "
+                    "strain at peak, where the paper's specimens have softened below 0.3 × "
+                    "peak and their cracks have joined into bands.")
     n_frames: int = Field(
         20, ge=0, le=500,
         description="Frames (crack width per facet, displacement per body) recorded at "
@@ -238,8 +235,7 @@ class Solver(_Model):
         0, ge=0, le=10,
         description="Implicit: times an increment that does not converge is halved and "
                     "tried again before the explicit method finishes it from the best "
-                    "iterate (-). 0 by default: on C2 and C3 the cut increments fail about "
-                    "as often and cost more (docs/BENCHMARKS.md).")
+                    "iterate (-); 0 by default (docs/BENCHMARKS.md).")
     time_step_safety: float = Field(
         0.9, gt=0, le=1.5,
         description="Time step as a fraction of the computed stable limit (-). Values "
@@ -249,9 +245,9 @@ class Solver(_Model):
         description="Local non-viscous damping coefficient α (Cundall) (-).")
     tolerance: float = Field(
         1e-4, gt=0, le=0.1,
-        description="Relaxation criterion: out-of-balance force norm / plate reaction "
-                    "(-), paper §4 step 7; after the peak relative to the peak reaction, so "
-                    "that every curve point has the same absolute accuracy.")
+        description="Explicit: relaxation criterion, out-of-balance force norm / plate "
+                    "reaction (-), paper §4 step 7; after the peak relative to the peak "
+                    "reaction, so that every curve point has the same absolute accuracy.")
     max_iterations: int = Field(
         20000, ge=10, le=10_000_000,
         description="Most relaxation steps in one load increment.")
@@ -272,11 +268,10 @@ class Solver(_Model):
         description="Steps between convergence, NaN and energy checks.")
     skip_balanced: bool = Field(
         False,
-        description="Skip bodies already in balance (paper §4 step 7): bodies whose own "
-                    "out-of-balance force is negligible rest until a check finds them out "
-                    "of balance again. Measured on C2 to the peak: 10x more steps and 7x "
-                    "the time (frozen bodies lag their neighbours, so relaxation is slower), "
-                    "strength within 0.4 %; hence off by default.")
+        description="Explicit: skip bodies already in balance (paper §4 step 7): bodies "
+                    "whose own out-of-balance force is negligible rest until a check finds "
+                    "them out of balance again. Off by default: resting bodies lag their "
+                    "neighbours and the relaxation takes longer (docs/BENCHMARKS.md).")
 
 
 def hash_canonical(canonical_json: str) -> str:

@@ -33,11 +33,8 @@ ENERGY_LIMIT_FACTOR = 2.0
 
 
 #: Networks with fewer edges than this (about 700 cells) are solved on one thread, where
-#: a second one costs more in scheduling than it gains (TBB, 307 cells / 877 edges: 0.9×;
-#: C2, 3 700 edges: 1.5× faster to the peak, 7.2 -> 4.7 s, and no slower with the other
-#: core busy; bench/bench_solver.py). The paper's specimens at 2 mm have 0.9 (C3) to 15
-#: (C1) thousand edges. The environment variable MESOCRETE_PARALLEL_MIN_EDGES overrides it
-#: (0: always parallel).
+#: a second one costs more in scheduling than it gains (docs/BENCHMARKS.md, "Threading").
+#: The environment variable MESOCRETE_PARALLEL_MIN_EDGES overrides it (0: always parallel).
 PARALLEL_MIN_EDGES = int(os.environ.get("MESOCRETE_PARALLEL_MIN_EDGES", "2000"))
 
 

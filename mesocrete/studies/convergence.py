@@ -58,22 +58,33 @@ def _simulate(spec: SpecimenSpec):
     return simulate(spec)
 
 
-def _row(point: StudyPoint, result) -> dict:
-    s = result.summary
-    curve = result.curve
-    max_strain = point.spec.loading.max_strain
+def factor_of(roles) -> str:
+    """The factor a run of the grid varies, from its roles (grid.convergence_grid)."""
+    for role in roles:
+        if role in FACTORS or role in ("method", "verification"):
+            return role
+    return "relaxed" if "relaxed reference" in roles else ""
+
+
+def study_row(label: str, roles, spec: SpecimenSpec, summary: dict,
+              curve: dict[str, np.ndarray]) -> dict:
+    """One run of the study as the evaluation reads it: its settings, work, times and the
+    quantities each question delivers (the CLI builds it from a result, the API from an
+    archived run)."""
+    s = summary
+    max_strain = spec.loading.max_strain
     setup = s["wall_time_s"] - s["solve_time_s"]
     fraction = {q: metrics.step_fraction(curve, q, max_strain) for q in metrics.QUESTIONS}
     measured = {q: setup + s["solve_time_s"] * fraction[q] for q in metrics.QUESTIONS}
     updates = s["steps"] * s["n_springs"]
     return {
-        "label": point.label, "factor": point.factor or "", "roles": list(point.roles),
+        "label": label, "factor": factor_of(roles), "roles": list(roles),
         "status": "ok", "message": "",
-        "cell_size_mm": setting(point.spec, "cell_size"),
-        "strain_increment": setting(point.spec, "strain_increment"),
-        "tolerance": setting(point.spec, "tolerance"),
-        "time_step_safety": setting(point.spec, "time_step_safety"),
-        "method": s["method"],
+        "cell_size_mm": setting(spec, "cell_size"),
+        "strain_increment": setting(spec, "strain_increment"),
+        "tolerance": setting(spec, "tolerance"),
+        "time_step_safety": setting(spec, "time_step_safety"),
+        "method": spec.solver.method,
         "n_cells": s["n_cells"], "n_springs": s["n_springs"], "steps": s["steps"],
         "spring_updates": updates,
         "n_increments": s["n_increments"], "unconverged_increments": s["unconverged_increments"],
@@ -86,6 +97,12 @@ def _row(point: StudyPoint, result) -> dict:
         "_curve": {"strain": curve["strain"], "stress_mpa": curve["stress_mpa"],
                    "iterations": curve["iterations"]},
     }
+
+
+def _row(point: StudyPoint, result) -> dict:
+    row = study_row(point.label, point.roles, point.spec, result.summary, result.curve)
+    row["factor"] = point.factor or ""
+    return row
 
 
 def _failed_row(point: StudyPoint, error: Exception, seconds: float) -> dict:
@@ -145,6 +162,28 @@ def add_time_estimates(rows: list[dict]) -> float:
             else:
                 r[_time_key(q)] = r[f"measured_time_{q}_s"]
     return rate
+
+
+def evaluate(rows: list[dict], max_strain: float) -> dict:
+    """The study's evaluation, in place on `rows` (study_row, status 'ok' or not): each
+    run's errors against the solver and the mesh reference, its time per question, and
+    the Pareto front of each question. Called by the CLI's study and by the API for an
+    archived study; returns {'pareto': {question: labels}, 'rate_updates_per_s': rate}.
+    Raises SolverError when a reference run is missing or failed."""
+    references = {}
+    for name, role in (("solver", "solver reference"), ("mesh", "mesh reference")):
+        ref = next((r for r in rows if role in r["roles"]), None)
+        if ref is None or ref["status"] != "ok":
+            what = ref["label"] if ref else role
+            raise SolverError(f"the {what} run is missing or failed, so no errors can be "
+                              f"measured{': ' + ref['message'] if ref else ''}")
+        references[name] = ref
+    for row in rows:
+        for name, ref in references.items():
+            _add_errors(row, ref, name, max_strain)
+    rate = add_time_estimates(rows)
+    return {"pareto": {q: pareto_front(rows, q) for q in metrics.QUESTIONS},
+            "rate_updates_per_s": rate}
 
 
 def _error(row: dict, question: str, reference: str = "solver") -> float:
@@ -261,17 +300,10 @@ def run_convergence_study(spec: SpecimenSpec, *, quick: bool = False,
         if on_run is not None:
             on_run(index, total, point, row)
 
-    solver_reference = next(r for r in rows if r["label"] == "solver reference")
-    mesh_reference = next(r for r in rows if "mesh reference" in r["roles"])
-    for ref in (solver_reference, mesh_reference):
-        if ref["status"] != "ok":
-            raise SolverError(f"the {ref['label']} run failed, so no errors can be measured: "
-                              f"{ref['message']}")
     max_strain = grid.base.loading.max_strain
-    add_time_estimates(rows)
-    for row in rows:
-        _add_errors(row, solver_reference, "solver", max_strain)
-        _add_errors(row, mesh_reference, "mesh", max_strain)
+    evaluate(rows, max_strain)
+    solver_reference = next(r for r in rows if "solver reference" in r["roles"])
+    mesh_reference = next(r for r in rows if "mesh reference" in r["roles"])
 
     # Verify the combined recommendation of each question (one run per distinct setting).
     plans = {q: recommend(grid, rows, q, target) for q in metrics.QUESTIONS}
@@ -283,13 +315,11 @@ def run_convergence_study(spec: SpecimenSpec, *, quick: bool = False,
                            ("verification",))
         row = run_point(point)
         row["factor"] = "verification"
-        _add_errors(row, solver_reference, "solver", max_strain)
-        _add_errors(row, mesh_reference, "mesh", max_strain)
         rows.append(row)
         if on_run is not None:
             on_run(len(rows) - 1, len(rows), point, row)
 
-    rate = add_time_estimates(rows)
+    evaluation = evaluate(rows, max_strain)
     dependence = mesh_dependence(rows, target)
     recommendations = {}
     for question in metrics.QUESTIONS:
@@ -317,7 +347,8 @@ def run_convergence_study(spec: SpecimenSpec, *, quick: bool = False,
                 f"reference's settings (or accept that error)"),
             "closest_run": closest["label"], "closest_error": _error(closest, question),
             "run": best["label"],
-            "settings": {f: best[_setting_key(f)] for f in FACTORS},
+            "settings": {**{f: best[_setting_key(f)] for f in FACTORS},
+                         "method": best["method"]},
             "time_s": best[_time_key(question)],
             "error": _error(best, question),
             "metric": metrics.QUESTION_METRIC[question],
@@ -337,8 +368,7 @@ def run_convergence_study(spec: SpecimenSpec, *, quick: bool = False,
                    "not converged in cell size; the solver settings hold for this mesh, the "
                    "cell size is part of the model")),
         }
-    pareto = {q: pareto_front(rows, q) for q in metrics.QUESTIONS}
     return StudyResult(grid=grid, rows=rows, recommendations=recommendations,
-                       mesh_dependence=dependence, pareto=pareto,
-                       machine={"rate_updates_per_s": rate},
+                       mesh_dependence=dependence, pareto=evaluation["pareto"],
+                       machine={"rate_updates_per_s": evaluation["rate_updates_per_s"]},
                        wall_time_s=time.perf_counter() - started)

@@ -82,7 +82,8 @@ def recommendation_lines(result: StudyResult) -> list[str]:
             lines.append(f"{question:>7}: {rec['statement']}; {rec['cell_size']}")
             continue
         lines.append(
-            f"{question:>7}: run '{rec['run']}': strain_increment {s['strain_increment']:.3g}, "
+            f"{question:>7}: run '{rec['run']}': method {s['method']}, "
+            f"strain_increment {s['strain_increment']:.3g}, "
             f"tolerance {s['tolerance']:.3g}, time_step_safety {s['time_step_safety']:.3g} — "
             f"{metrics.QUESTION_METRIC[question]} {100 * rec['error']:.2f} % in "
             f"{rec['time_s']:.3g} s (default: {100 * rec['default_error']:.2f} % in "

@@ -42,6 +42,15 @@ def describe(values: Sequence[float]) -> dict:
     }
 
 
+def seed_statistics(summaries: Sequence[dict]) -> dict[str, dict] | None:
+    """describe() of each QUANTITIES column over run summaries (None without any): the
+    statistics of a seed study, for the CLI's study and for an archived one (API)."""
+    if not summaries:
+        return None
+    return {column: describe([float(s[name]) for s in summaries])
+            for name, column in QUANTITIES.items()}
+
+
 @dataclass
 class SeedStudy:
     spec: SpecimenSpec
