@@ -29,21 +29,11 @@ from __future__ import annotations
 
 from numba import njit, prange
 
+from .kernels import gather_body, point_deformation, point_load, work_increment
 from .laws import spring_law
 
 #: Difference step of the tangent, relative to the point's deformation scale.
 TANGENT_STEP = 1e-7
-
-
-@njit(cache=True, inline="always")
-def _point_deformation(displacement, a, b, lever_a, lever_b, p, nx, ny):
-    ax = displacement[a, 0] - displacement[a, 2] * lever_a[p, 1]
-    ay = displacement[a, 1] + displacement[a, 2] * lever_a[p, 0]
-    bx = displacement[b, 0] - displacement[b, 2] * lever_b[p, 1]
-    by = displacement[b, 1] + displacement[b, 2] * lever_b[p, 0]
-    dx = bx - ax
-    dy = by - ay
-    return dx * nx + dy * ny, -dx * ny + dy * nx
 
 
 @njit(parallel=True, cache=True)
@@ -69,7 +59,7 @@ def trial_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks,
         moment_a = 0.0
         moment_b = 0.0
         for p in range(2 * e, 2 * e + 2):
-            dn, ds = _point_deformation(displacement, a, b, lever_a, lever_b, p, nx, ny)
+            dn, ds = point_deformation(displacement, a, b, lever_a, lever_b, p, nx, ny)
             fn, fs, trial_opening[p], trial_plastic_n[p], trial_plastic_s[p], \
                 trial_failed[p] = spring_law(
                     dn, ds, kind, kn[e], ks[e], tensile_force[e], yield_deformation[e],
@@ -99,12 +89,11 @@ def trial_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks,
             force_s[p] = fs
             delta_n[p] = dn
             delta_s[p] = ds
-            fx = fn * nx - fs * ny
-            fy = fn * ny + fs * nx
+            fx, fy, on_a, on_b = point_load(fn, fs, nx, ny, lever_a, lever_b, p)
             fx_total += fx
             fy_total += fy
-            moment_a += lever_a[p, 0] * fy - lever_a[p, 1] * fx
-            moment_b -= lever_b[p, 0] * fy - lever_b[p, 1] * fx
+            moment_a += on_a
+            moment_b += on_b
         edge_force[e, 0] = fx_total
         edge_force[e, 1] = fy_total
         edge_force[e, 2] = moment_a
@@ -115,19 +104,7 @@ def trial_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks,
 def gather_forces(edge_force, offsets, edge_index, is_b, body_force):
     """body_force (n_bodies, 3): the springs' force and moment on every body."""
     for body in prange(len(offsets) - 1):
-        fx = 0.0
-        fy = 0.0
-        moment = 0.0
-        for k in range(offsets[body], offsets[body + 1]):
-            e = edge_index[k]
-            if is_b[k]:
-                fx -= edge_force[e, 0]
-                fy -= edge_force[e, 1]
-                moment += edge_force[e, 3]
-            else:
-                fx += edge_force[e, 0]
-                fy += edge_force[e, 1]
-                moment += edge_force[e, 2]
+        fx, fy, moment = gather_body(edge_force, offsets, edge_index, is_b, body)
         body_force[body, 0] = fx
         body_force[body, 1] = fy
         body_force[body, 2] = moment
@@ -214,13 +191,8 @@ def path_work(law, kn, ks, tensile_force, yield_deformation, cohesion, tan_frict
                 dn, ds, kind, kn[e], ks[e], tensile_force[e], yield_deformation[e],
                 cohesion[e], tan_friction[e], tan_residual[e], crack_width_max, slip_max,
                 o, pn, ps, fl)
-            # split at a change of sign of the elastic normal deformation, as the explicit
-            # kernel does (crack closure, contact lift-off)
-            if (dn_old - offset_before) * (dn - pn) < 0.0:
-                total += 0.5 * fn_old * (offset_before - dn_old) + 0.5 * fn * (dn - offset_before)
-            else:
-                total += 0.5 * (fn_old + fn) * (dn - dn_old)
-            total += 0.5 * (fs_old + fs) * (ds - ds_old)
+            total += work_increment(dn_old, ds_old, fn_old, fs_old, offset_before, dn, ds,
+                                    fn, fs, pn)
             dn_old = dn
             ds_old = ds
             fn_old = fn
@@ -230,11 +202,7 @@ def path_work(law, kn, ks, tensile_force, yield_deformation, cohesion, tan_frict
 
 @njit(cache=True)
 def trapezoid_work(dn0, ds0, fn0, fs0, pn0, dn1, ds1, fn1, fs1, pn1, work):
-    """Trapezoidal work of every point from state 0 to 1 (split at a sign change of the
-    elastic normal deformation, as kernels.spring_forces)."""
+    """Trapezoidal work of every point from state 0 to 1 (kernels.work_increment)."""
     for p in range(len(dn0)):
-        if (dn0[p] - pn0[p]) * (dn1[p] - pn1[p]) < 0.0:
-            work[p] = 0.5 * fn0[p] * (pn0[p] - dn0[p]) + 0.5 * fn1[p] * (dn1[p] - pn0[p])
-        else:
-            work[p] = 0.5 * (fn0[p] + fn1[p]) * (dn1[p] - dn0[p])
-        work[p] += 0.5 * (fs0[p] + fs1[p]) * (ds1[p] - ds0[p])
+        work[p] = work_increment(dn0[p], ds0[p], fn0[p], fs0[p], pn0[p], dn1[p], ds1[p],
+                                 fn1[p], fs1[p], pn1[p])

@@ -25,6 +25,60 @@ from .laws import spring_law
 STATUS_CONVERGED, STATUS_MAX_ITERATIONS, STATUS_NOT_FINITE, STATUS_ENERGY_GROWTH = 0, 1, 2, 3
 
 
+@njit(cache=True, inline="always")
+def point_deformation(displacement, a, b, lever_a, lever_b, p, nx, ny):
+    """(δn, δs) of integration point p: the relative displacement of the point as carried
+    by body b and by body a, in the edge's normal and tangent t = (−ny, nx)."""
+    ax = displacement[a, 0] - displacement[a, 2] * lever_a[p, 1]
+    ay = displacement[a, 1] + displacement[a, 2] * lever_a[p, 0]
+    bx = displacement[b, 0] - displacement[b, 2] * lever_b[p, 1]
+    by = displacement[b, 1] + displacement[b, 2] * lever_b[p, 0]
+    dx = bx - ax
+    dy = by - ay
+    return dx * nx + dy * ny, -dx * ny + dy * nx
+
+
+@njit(cache=True, inline="always")
+def point_load(fn, fs, nx, ny, lever_a, lever_b, p):
+    """The point's force (fx, fy) on body a and its moments about a's and b's centroids
+    (b gets −(fx, fy))."""
+    fx = fn * nx - fs * ny
+    fy = fn * ny + fs * nx
+    return fx, fy, lever_a[p, 0] * fy - lever_a[p, 1] * fx, \
+        -(lever_b[p, 0] * fy - lever_b[p, 1] * fx)
+
+
+@njit(cache=True, inline="always")
+def work_increment(dn0, ds0, fn0, fs0, offset0, dn1, ds1, fn1, fs1, offset1):
+    """Trapezoidal work of a point from state 0 to 1, split where the normal force changes
+    slope at zero elastic deformation (contact lift-off, crack closure): exact for
+    piecewise-linear laws, so chatter of a contact does not pollute the energy balance."""
+    if (dn0 - offset0) * (dn1 - offset1) < 0.0:
+        work_n = 0.5 * fn0 * (offset0 - dn0) + 0.5 * fn1 * (dn1 - offset0)
+    else:
+        work_n = 0.5 * (fn0 + fn1) * (dn1 - dn0)
+    return work_n + 0.5 * (fs0 + fs1) * (ds1 - ds0)
+
+
+@njit(cache=True, inline="always")
+def gather_body(edge_force, offsets, edge_index, is_b, body):
+    """Force and moment of all edges on one body, summed in the fixed CSR order."""
+    fx = 0.0
+    fy = 0.0
+    moment = 0.0
+    for k in range(offsets[body], offsets[body + 1]):
+        e = edge_index[k]
+        if is_b[k]:
+            fx -= edge_force[e, 0]
+            fy -= edge_force[e, 1]
+            moment += edge_force[e, 3]
+        else:
+            fx += edge_force[e, 0]
+            fy += edge_force[e, 1]
+            moment += edge_force[e, 2]
+    return fx, fy, moment
+
+
 @njit(parallel=True, cache=True)
 def spring_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks, law,
                   tensile_force, yield_deformation, cohesion, tan_friction, tan_residual,
@@ -53,39 +107,23 @@ def spring_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks
         moment_a = 0.0
         moment_b = 0.0
         for p in range(2 * e, 2 * e + 2):
-            # displacement of the integration point as carried by each rigid body
-            ax = displacement[a, 0] - displacement[a, 2] * lever_a[p, 1]
-            ay = displacement[a, 1] + displacement[a, 2] * lever_a[p, 0]
-            bx = displacement[b, 0] - displacement[b, 2] * lever_b[p, 1]
-            by = displacement[b, 1] + displacement[b, 2] * lever_b[p, 0]
-            dx = bx - ax
-            dy = by - ay
-            dn = dx * nx + dy * ny
-            ds = -dx * ny + dy * nx  # tangent t = (−ny, nx)
+            dn, ds = point_deformation(displacement, a, b, lever_a, lever_b, p, nx, ny)
             offset_before = plastic_n[p]
             fn, fs, opening[p], plastic_n[p], plastic_s[p], failed[p] = spring_law(
                 dn, ds, kind, kn[e], ks[e], tensile_force[e], yield_deformation[e],
                 cohesion[e], tan_friction[e], tan_residual[e], crack_width_max, slip_max,
                 opening[p], plastic_n[p], plastic_s[p], failed[p])
-            # Trapezoidal work, split where the normal force changes slope at zero elastic
-            # deformation (contact lift-off, crack closure): exact for piecewise-linear
-            # laws, so chatter of a contact does not pollute the energy balance.
-            if (delta_n[p] - offset_before) * (dn - plastic_n[p]) < 0.0:
-                work_n = 0.5 * force_n[p] * (offset_before - delta_n[p]) \
-                    + 0.5 * fn * (dn - offset_before)
-            else:
-                work_n = 0.5 * (force_n[p] + fn) * (dn - delta_n[p])
-            spring_work[p] += work_n + 0.5 * (force_s[p] + fs) * (ds - delta_s[p])
+            spring_work[p] += work_increment(delta_n[p], delta_s[p], force_n[p], force_s[p],
+                                             offset_before, dn, ds, fn, fs, plastic_n[p])
             force_n[p] = fn
             force_s[p] = fs
             delta_n[p] = dn
             delta_s[p] = ds
-            fx = fn * nx - fs * ny
-            fy = fn * ny + fs * nx
+            fx, fy, on_a, on_b = point_load(fn, fs, nx, ny, lever_a, lever_b, p)
             fx_total += fx
             fy_total += fy
-            moment_a += lever_a[p, 0] * fy - lever_a[p, 1] * fx
-            moment_b -= lever_b[p, 0] * fy - lever_b[p, 1] * fx
+            moment_a += on_a
+            moment_b += on_b
         edge_force[e, 0] = fx_total
         edge_force[e, 1] = fy_total
         edge_force[e, 2] = moment_a
@@ -103,19 +141,7 @@ def gather_and_integrate(edge_force, offsets, edge_index, is_b, free, active, ma
     accumulates; kinetic is the half-step kinetic energy.
     """
     for body in prange(len(free)):
-        fx = 0.0
-        fy = 0.0
-        moment = 0.0
-        for k in range(offsets[body], offsets[body + 1]):
-            e = edge_index[k]
-            if is_b[k]:
-                fx -= edge_force[e, 0]
-                fy -= edge_force[e, 1]
-                moment += edge_force[e, 3]
-            else:
-                fx += edge_force[e, 0]
-                fy += edge_force[e, 1]
-                moment += edge_force[e, 2]
+        fx, fy, moment = gather_body(edge_force, offsets, edge_index, is_b, body)
         body_force[body, 0] = fx
         body_force[body, 1] = fy
         body_force[body, 2] = moment
