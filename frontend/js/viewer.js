@@ -19,7 +19,11 @@ const SUMMARY_ROWS = [
   ["n_cells", "Cells", ""], ["n_facets", "Facets", ""], ["n_springs", "Springs", ""], ["n_aggregates", "Aggregates", ""],
   ["aggregate_area_fraction", "Aggregate area fraction (achieved)", "−"],
   ["target_aggregate_area_fraction", "Aggregate area fraction (target)", "−"],
-  ["n_increments", "Load increments", ""], ["steps", "Steps", ""], ["unconverged_increments", "Unconverged increments", ""],
+  ["method", "Solution method", ""],
+  ["n_increments", "Load increments", ""], ["steps", "Spring passes", ""], ["unconverged_increments", "Unconverged increments", ""],
+  ["newton_iterations", "Newton iterations", ""], ["linear_iterations", "GMRES iterations", ""],
+  ["factorizations", "Factorizations", ""], ["increment_cuts", "Increment cuts", ""],
+  ["explicit_fallback_increments", "Increments finished by the explicit method", ""],
   ["wall_time_s", "Wall time", "s"], ["mesh_time_s", "Mesh time", "s"], ["solve_time_s", "Solve time", "s"],
   ["spring_updates_per_s", "Spring updates per second", "1/s"], ["energy_balance_error", "Energy balance error", "−"],
   ["deliver", "Delivered", ""], ["seed", "Seed", ""], ["version", "Solver version", ""], ["spec_hash", "Spec hash", ""],
@@ -111,7 +115,8 @@ function summarySection(run) {
   const s = run.summary || {};
   const rows = SUMMARY_ROWS.filter(([key]) => key in s).map(([key, label, unit]) => {
     const value = s[key];
-    const text = typeof value === "number" ? (Number.isInteger(value) ? value.toLocaleString() : number(value, 4)) : String(value);
+    const text = Array.isArray(value) ? `${value.length.toLocaleString()}`
+      : typeof value === "number" ? (Number.isInteger(value) ? value.toLocaleString() : number(value, 4)) : String(value);
     return el("tr", { "data-key": key }, el("th", { scope: "row", text: label }), el("td", { text }), el("td", { class: "unit", text: unit }));
   });
   // Crack pattern of the peak frame and the last frame (mesocrete/cracks.py).
