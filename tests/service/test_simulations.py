@@ -377,3 +377,22 @@ def test_presets_and_health(service):
     assert health["queue"] == service.queue_name
     assert client.get("/docs").status_code == 200
     assert client.get("/openapi.json").json()["paths"]["/api/simulations"]
+
+
+def test_both_solution_methods_through_the_service(service):
+    """solver.method travels from the request to the worker and back in the summary; the
+    two methods are different archive entries of the same specimen."""
+    client = service.client
+    spec = spec_variant(SMALL_SPEC)
+    implicit = {**spec, "solver": {"method": "implicit"}}
+    runs = {"explicit": submit(client, spec), "implicit": submit(client, implicit)}
+    assert runs["explicit"]["id"] != runs["implicit"]["id"]
+    service.burst()
+    summaries = {name: client.get(run["url"]).json()["summary"] for name, run in runs.items()}
+    assert summaries["explicit"]["method"] == "explicit"
+    assert summaries["implicit"]["method"] == "implicit"
+    assert summaries["implicit"]["newton_iterations"] > 0
+    assert isinstance(summaries["implicit"]["explicit_fallback_increments"], list)
+    # the same specimen to the peak: both methods find the same strength
+    assert summaries["implicit"]["peak_stress_mpa"] == pytest.approx(
+        summaries["explicit"]["peak_stress_mpa"], rel=0.02)
