@@ -39,7 +39,9 @@ def test_seed_study_fans_out_and_reuses_the_archive(service):
 
 
 def test_sweep_of_the_tensile_strength_raises_the_strength(service):
-    spec = spec_variant(SMALL_SPEC)
+    # One fixed layout: the ratio scatters with it (1.37–1.67 over seeds 0–11 of this
+    # specimen, 1.29 for one random seed), so a random seed made the test flaky.
+    spec = {**SMALL_SPEC, "geometry": {**SMALL_SPEC["geometry"], "seed": 0}}
     submitted = _study(service, {"kind": "sweep", "spec": spec,
                                  "parameter": "materials.mortar.tensile_strength_mpa",
                                  "values": [2.0, 4.0]})
