@@ -7,6 +7,6 @@ COPY mesocrete ./mesocrete
 COPY backend ./backend
 COPY worker ./worker
 COPY frontend ./frontend
-RUN pip install -e . && mkdir -p /app/data /numba-cache
+RUN pip install -e '.[service]' && mkdir -p /app/data /numba-cache
 EXPOSE 8000
 CMD ["python", "-m", "backend.migrate"]
