@@ -38,7 +38,9 @@ from mesocrete.mechanics.network import build_network
 from mesocrete.mechanics.explicit import relax
 from mesocrete.mechanics.state import SolverState
 from mesocrete.mechanics.stiffness import stable_time_step
+from mesocrete.mechanics import threading_layers
 
+threading_layers.configure()  # relax() directly: the layer simulate() would choose
 sizes, repeats, updates = json.loads(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3])
 out = {"threads": numba.get_num_threads(), "sizes": []}
 for n_cells in sizes:

@@ -13,6 +13,7 @@ from .cracks import summary_patterns
 from .geometry import build_mesh
 from .mechanics.network import build_network
 from .mechanics.result import SimulationResult
+from .mechanics import threading_layers
 from .mechanics.solver import ProgressCallback, SolverError, solve
 from .spec import SpecimenSpec
 
@@ -28,6 +29,7 @@ def simulate(spec: SpecimenSpec, *,
     mesh = build_mesh(spec)
     network = build_network(mesh, spec)
     mesh_time = time.perf_counter() - started
+    threading_layers.configure()
     output = solve(mesh, network, spec, on_progress=on_progress)
     wall = time.perf_counter() - started
     curve = output.curve

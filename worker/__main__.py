@@ -39,10 +39,10 @@ def main(argv: list[str] | None = None) -> None:
     if not args.simple:
         # RQ's Worker forks a work-horse per job, and GNU OpenMP is not fork-safe once
         # its threads have run (numba terminates the forked job): TBB, else workqueue
-        # (mesocrete/mechanics/__init__.py; NUMBA_THREADING_LAYER, if set, wins).
-        from mesocrete.mechanics import use_fork_safe_threading
+        # (mesocrete/mechanics/threading_layers.py; a layer set in the environment wins).
+        from mesocrete.mechanics import threading_layers
 
-        use_fork_safe_threading()
+        threading_layers.configure(fork_safe=True)
 
     settings = get_settings()
     redis = connect_redis(settings.redis_url)

@@ -112,7 +112,7 @@ def test_stop_a_running_job_then_run_one_without_recompiling(service, worker_pro
     assert meta["progress_writes"] > 0 and meta["progress"]["fraction"] == 1.0
     # warm_up() ran before the worker forked this job's work-horse: nothing compiled again.
     assert meta["numba_compilations"] == 0, f"{meta['numba_compilations']} compilations in the job"
-    # The fork-safe TBB layer (mesocrete/mechanics/__init__.py), not OpenMP (numba would
+    # The fork-safe TBB layer (mesocrete/mechanics/threading_layers.py), not OpenMP (numba would
     # have terminated the job) nor the slow workqueue, when the tbb wheel is installed.
     assert meta["threading_layer"] == ("tbb" if _tbb_installed() else "workqueue")
     assert client.get(f"{small['url']}/frames").json()["count"] > 0
