@@ -1,8 +1,8 @@
 """Measures of a crack pattern: which cracked facets join into one crack, how far the
 largest crack reaches, and how much of the specimen's height the cracks pass through.
 
-Pure functions of a mesh and one frame's crack width per facet (Frame.crack_width); the
-fracture tests and scripts/probe_peak_strain.py judge crack patterns with them.
+Pure functions of a mesh and one frame's crack width per facet (Frame.crack_width); a
+run's summary (crack_pattern) and the fracture tests judge crack patterns with them.
 """
 
 from __future__ import annotations
