@@ -1,5 +1,5 @@
-"""Report of the solver's hard cases (mesocrete.studies.stability, the same cases as
-tests/stability): outcome, energy-balance error or the error message, time.
+"""Report of the solver's hard cases (tests/stability/cases.py: the cases the tests
+assert on): outcome, energy-balance error or the error message, time.
 
     .venv/bin/python -m bench.bench_stability [--quick]   (--quick: no slow cases)
 """
@@ -14,7 +14,7 @@ from bench.table import Row, text
 
 def rows(quick: bool = False) -> list[Row]:
     from mesocrete.simulation import warm_up
-    from mesocrete.studies.stability import CASES
+    from tests.stability.cases import CASES
 
     warm_up()
     out = []

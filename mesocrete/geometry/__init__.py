@@ -5,7 +5,7 @@ properties), facets (neighbour edges), aggregates (grading and placement), build
 (orchestration and report), mesh (the Mesh contract).
 """
 
-from .builder import MIN_CELL_AREA_RATIO, build_mesh
+from .builder import MIN_CELL_AREA_RATIO, build_mesh, mesh_from_nuclei
 from .mesh import Mesh
 
-__all__ = ["Mesh", "build_mesh", "MIN_CELL_AREA_RATIO"]
+__all__ = ["Mesh", "build_mesh", "mesh_from_nuclei", "MIN_CELL_AREA_RATIO"]

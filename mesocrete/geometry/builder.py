@@ -36,10 +36,19 @@ AREA_FRACTION_TOLERANCE = 0.02
 def build_mesh(spec: SpecimenSpec) -> Mesh:
     """The bounded Voronoi mesh of `spec` with its aggregates assigned."""
     geometry = spec.geometry
+    nuclei, spacing = sample_nuclei(geometry.width_mm, geometry.height_mm,
+                                    geometry.mean_cell_size_mm, geometry.seed)
+    return mesh_from_nuclei(spec, nuclei, spacing)
+
+
+def mesh_from_nuclei(spec: SpecimenSpec, nuclei: np.ndarray, spacing: float) -> Mesh:
+    """The mesh of `spec` tessellated from the given nuclei (n, 2) instead of the spec's
+    own sample; spacing (mm) is their minimum distance as the sampler defines it. For
+    meshes the sampler would never produce (the solver's hard cases: tiny cells)."""
+    geometry = spec.geometry
     width, height = geometry.width_mm, geometry.height_mm
     cell_size = geometry.mean_cell_size_mm
 
-    nuclei, spacing = sample_nuclei(width, height, cell_size, geometry.seed)
     vertices, offsets, cell_vertices = bounded_voronoi(nuclei, width, height, spacing)
     area, centroid, polar_moment = polygon_properties(vertices, offsets, cell_vertices, nuclei)
     facets = build_facets(vertices, offsets, cell_vertices, centroid, width, height)

@@ -4,7 +4,6 @@
   metrics      errors of a run against a reference, per question (modulus/peak/full)
   convergence  run the grid, Pareto fronts, recommendations, mesh dependence
   report       table, CSV, JSON, plotly figure, markdown of a convergence study
-  stability    the hard cases of the solver (tests/stability, bench)
 """
 
 from .grid import FACTORS, ConvergenceGrid, StudyPoint, convergence_grid

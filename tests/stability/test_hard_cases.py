@@ -1,7 +1,7 @@
 """Hard cases (issue 7): each is solved with its energy balance within tolerance, or
 stopped early with a specific error; never NaN in a result, never a hang.
 
-The cases live in mesocrete.studies.stability (the benchmark prints the same ones)."""
+The cases live in tests/stability/cases.py (the benchmark prints the same ones)."""
 
 from __future__ import annotations
 
@@ -13,9 +13,8 @@ import pytest
 from mesocrete.mechanics.network import build_network
 from mesocrete.mechanics.solver import SolverError, solve
 from mesocrete.spec import MAX_CELLS
-from mesocrete.studies import stability
-from mesocrete.studies.stability import (BRITTLE_MATERIALS, CASES, ENERGY_TOLERANCE, base_spec,
-                                         run_case)
+from . import cases as stability
+from .cases import BRITTLE_MATERIALS, CASES, ENERGY_TOLERANCE, base_spec, run_case
 
 FAST = [c.name for c in CASES if not c.slow]
 SLOW = [c.name for c in CASES if c.slow]

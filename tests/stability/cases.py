@@ -13,8 +13,8 @@ Cases (name: what is hard about it):
                                the fast suite, 'peak' in the slow one — it needs about 4×
                                the relaxation steps);
   tiny-cells                   several nuclei much closer than the mean spacing (the
-                               Poisson-disk sampler prevents it, so the mesh is built here
-                               by hand from perturbed nuclei): cells of 0.002 × the mean
+                               Poisson-disk sampler prevents it, so the mesh is built
+                               from perturbed nuclei: geometry.mesh_from_nuclei): cells of 0.002 × the mean
                                area, slivers and very short facets;
   tiny-cells-real-mass         the same mesh without mass scaling: the stable step shrinks
                                with the tiny cells, so relaxation cannot converge within
@@ -47,15 +47,15 @@ from typing import Callable
 import numpy as np
 from pydantic import ValidationError
 
-from ..geometry.cells import polygon_properties
-from ..geometry.facets import build_facets
-from ..geometry.mesh import FACET_MORTAR, PHASE_MORTAR, Mesh
-from ..geometry.sampling import sample_nuclei
-from ..geometry.voronoi import bounded_voronoi
-from ..mechanics.network import build_network
-from ..mechanics.solver import SolverError, solve
-from ..validation_messages import message
-from ..spec import MAX_CELLS, SpecimenSpec
+from mesocrete.analysis import energy_balance_error, initial_modulus, peak
+from mesocrete.geometry import Mesh, mesh_from_nuclei
+from mesocrete.geometry.sampling import sample_nuclei
+from mesocrete.mechanics import threading_layers
+from mesocrete.mechanics.network import build_network
+from mesocrete.mechanics.solver import SolverError, solve
+from mesocrete.simulation import simulate
+from mesocrete.spec import MAX_CELLS, SpecimenSpec
+from mesocrete.validation_messages import message
 
 #: A solved case must close its energy balance to this (|W − ΣE| / W, -).
 ENERGY_TOLERANCE = 0.01
@@ -90,36 +90,6 @@ def base_spec(**changes) -> SpecimenSpec:
 
 
 # --- the hand-built mesh of the tiny-cells case ------------------------------------------
-
-def mesh_from_nuclei(nuclei: np.ndarray, width: float, height: float, spacing: float,
-                     thickness: float = 1.0) -> Mesh:
-    """A mortar-only Mesh from given nuclei (no aggregates), with the geometry package's
-    own tessellation, mass properties and facets. For meshes the sampler would never
-    produce."""
-    vertices, offsets, cell_vertices = bounded_voronoi(nuclei, width, height, spacing)
-    area, centroid, polar = polygon_properties(vertices, offsets, cell_vertices, nuclei)
-    facets = build_facets(vertices, offsets, cell_vertices, centroid, width, height)
-    n_cells = len(area)
-    on_boundary = np.zeros(n_cells, dtype=bool)
-    on_boundary[facets.boundary_cell] = True
-    mean_area = width * height / n_cells
-    return Mesh(
-        width=float(width), height=float(height), thickness=float(thickness),
-        vertices=vertices, cell_vertex_offsets=offsets, cell_vertices=cell_vertices,
-        nuclei=nuclei, centroid=centroid, area=area, polar_moment=polar,
-        phase=np.full(n_cells, PHASE_MORTAR, np.int8),
-        aggregate=np.full(n_cells, -1, np.int32), on_boundary=on_boundary,
-        facet_cells=facets.cells, facet_endpoints=facets.endpoints,
-        facet_length=facets.length, facet_midpoint=facets.midpoint,
-        facet_normal=facets.normal, facet_h=facets.h,
-        facet_kind=np.full(len(facets.length), FACET_MORTAR, np.int8),
-        boundary_cell=facets.boundary_cell, boundary_side=facets.boundary_side,
-        boundary_endpoints=facets.boundary_endpoints,
-        boundary_length=facets.boundary_length, boundary_h=facets.boundary_h,
-        aggregate_diameter=np.zeros(0), aggregate_center_cell=np.zeros(0, np.int64),
-        stats={"min_cell_area_ratio": float(area.min() / mean_area), "warnings": []},
-        facet_vertices=facets.vertices, boundary_vertices=facets.boundary_vertices)
-
 
 def close_nuclei(spec: SpecimenSpec, n_sites: int = 3, distance_fraction: float = 0.05,
                  ring: int = 4, seed: int = 1) -> tuple[np.ndarray, float]:
@@ -183,8 +153,6 @@ def _summary_finite(summary: dict) -> bool:
 
 def _solved(name: str, started: float, curve: dict, summary: dict, n_cells: int,
             warnings: list[str], details: dict | None = None) -> CaseOutcome:
-    from ..analysis import energy_balance_error, initial_modulus, peak
-
     stress = np.asarray(curve["stress_mpa"], dtype=float)
     details = dict(details or {})
     # largest drop of the stress in one increment, as a fraction of the peak: a snap-back
@@ -202,8 +170,6 @@ def _solved(name: str, started: float, curve: dict, summary: dict, n_cells: int,
 
 def simulate_case(name: str, spec: SpecimenSpec) -> CaseOutcome:
     """Run simulate(spec); a SolverError becomes a 'stopped' outcome with its message."""
-    from ..simulation import simulate
-
     started = time.perf_counter()
     try:
         result = simulate(spec)
@@ -219,6 +185,7 @@ def simulate_case(name: str, spec: SpecimenSpec) -> CaseOutcome:
 
 def solve_mesh_case(name: str, mesh: Mesh, spec: SpecimenSpec) -> CaseOutcome:
     """build_network + solve on a given mesh."""
+    threading_layers.configure()  # solve() directly: the layers simulate() would choose
     started = time.perf_counter()
     network = build_network(mesh, spec)
     try:
@@ -262,7 +229,7 @@ def _stiff_aggregate(factor: float, deliver: str = "peak") -> Callable[[], CaseO
 
 def tiny_cell_mesh(spec: SpecimenSpec) -> Mesh:
     nuclei, spacing = close_nuclei(spec, n_sites=3, distance_fraction=0.05)
-    return mesh_from_nuclei(nuclei, spec.geometry.width_mm, spec.geometry.height_mm, spacing)
+    return mesh_from_nuclei(spec, nuclei, spacing)
 
 
 def _tiny_cells() -> CaseOutcome:
