@@ -1,9 +1,15 @@
 """Writing a plotly figure for the docs: NAME.html (plotly from its CDN) and NAME.png, a
 screenshot in Debian's Chromium (installed by scripts/ensure-chromium.sh) of the figure
-with plotly.js inlined. Used by the scripts/figure_*.py scripts."""
+with plotly.js inlined. Used by the scripts/figure_*.py scripts, and on its own for a
+figure already written as HTML (a study's convergence.html):
+
+    .venv/bin/python scripts/figure_png.py docs/figures/convergence-C3.html   # → .png
+"""
 
 from __future__ import annotations
 
+import json
+import sys
 import tempfile
 from pathlib import Path
 
@@ -40,3 +46,24 @@ def save(fig: go.Figure, folder: Path, name: str) -> list[Path]:
     fig.write_html(html, include_plotlyjs="cdn")
     png = folder / f"{name}.png"
     return [html, png] if screenshot(fig, png) else [html]
+
+
+def from_html(path: Path) -> go.Figure:
+    """The figure of a plotly HTML file (the data and layout of its Plotly.newPlot call)."""
+    text = path.read_text()
+    decoder = json.JSONDecoder()
+    position = text.index("Plotly.newPlot(") + len("Plotly.newPlot(")
+    values = []
+    for _ in range(3):  # the div id, the data, the layout
+        position = len(text) - len(text[position:].lstrip(" \n,"))
+        value, position = decoder.raw_decode(text, position)
+        values.append(value)
+    return go.Figure(data=values[1], layout=values[2])
+
+
+if __name__ == "__main__":
+    for name in sys.argv[1:]:
+        html = Path(name)
+        if not screenshot(from_html(html), html.with_suffix(".png")):
+            sys.exit(f"{CHROMIUM} is not installed: run scripts/ensure-chromium.sh")
+        print(html.with_suffix(".png"))

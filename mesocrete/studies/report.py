@@ -229,11 +229,11 @@ def figure(result: StudyResult):
 
 def write_outputs(result: StudyResult, directory: str | Path,
                   include_plotlyjs: bool | str = True) -> dict[str, Path]:
-    """convergence.csv, .json, .html (plotly), .svg (static) and .txt."""
+    """convergence.csv, .json, .html (the plotly figure) and .txt. A static image for the
+    docs is a screenshot of the HTML (scripts/figure_png.py)."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
-    paths = {name: directory / f"convergence.{name}" for name in ("csv", "json", "html", "svg", "txt")}
-    paths["svg"].write_text(svg_figure(result))
+    paths = {name: directory / f"convergence.{name}" for name in ("csv", "json", "html", "txt")}
     write_csv(result, paths["csv"])
     paths["json"].write_text(json.dumps(to_dict(result), indent=1, allow_nan=False))
     figure(result).write_html(paths["html"], include_plotlyjs=include_plotlyjs, full_html=True)
@@ -263,81 +263,3 @@ def markdown(result: StudyResult) -> str:
             f"| {_percent(r.get('strength_error'))} | {_percent(r.get('peak_strain_error'))} "
             f"| {_percent(r.get('curve_error'))} | {r['unconverged_increments']} |")
     return "\n".join(out)
-
-
-def svg_figure(result: StudyResult, width: int = 1200, height: int = 400) -> str:
-    """The figure of `figure` as a dependency-free SVG (for docs: plotly's static export
-    needs kaleido, which is not installed). Log-log panels, Pareto front, target line."""
-    colors = FACTOR_COLORS
-    rows = [r for r in result.rows if r["status"] == "ok"]
-    panel_w, top, bottom, left = width / 3, 40, 60, 60
-    plot_w, plot_h = panel_w - left - 20, height - top - bottom
-    parts = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height + 45}" '
-             f'font-family="sans-serif" font-size="11">',
-             '<rect width="100%" height="100%" fill="white"/>']
-
-    def log_range(values):
-        lo, hi = math.log10(min(values)), math.log10(max(values))
-        pad = 0.08 * (hi - lo or 1)
-        return math.floor((lo - pad) * 2) / 2, math.ceil((hi + pad) * 2) / 2
-
-    for k, question in enumerate(metrics.QUESTIONS):
-        x0 = k * panel_w + left
-        times = [r[f"time_{question}_s"] for r in rows]
-        errors = [max(own_error(r, question), ERROR_FLOOR) for r in rows]
-        tx, ty = log_range(times), log_range(errors + [metrics.ERROR_TARGET])
-
-        def X(v):
-            return x0 + (math.log10(v) - tx[0]) / (tx[1] - tx[0]) * plot_w
-
-        def Y(v):
-            return top + plot_h - (math.log10(v) - ty[0]) / (ty[1] - ty[0]) * plot_h
-
-        parts.append(f'<rect x="{x0:.1f}" y="{top}" width="{plot_w:.1f}" height="{plot_h}" '
-                     'fill="none" stroke="#999"/>')
-        parts.append(f'<text x="{x0 + plot_w / 2:.1f}" y="{top - 10}" text-anchor="middle" '
-                     f'font-weight="bold">{QUESTION_TITLES[question].split(":")[0]}: '
-                     f'{metrics.QUESTION_METRIC[question].replace("_", " ")}</text>')
-        for e in range(math.ceil(tx[0]), math.floor(tx[1]) + 1):
-            parts.append(f'<line x1="{X(10**e):.1f}" y1="{top}" x2="{X(10**e):.1f}" '
-                         f'y2="{top + plot_h}" stroke="#eee"/>'
-                         f'<text x="{X(10**e):.1f}" y="{top + plot_h + 14}" '
-                         f'text-anchor="middle">{10**e:g}</text>')
-        for e in range(math.ceil(ty[0]), math.floor(ty[1]) + 1):
-            parts.append(f'<line x1="{x0:.1f}" y1="{Y(10**e):.1f}" x2="{x0 + plot_w:.1f}" '
-                         f'y2="{Y(10**e):.1f}" stroke="#eee"/>'
-                         f'<text x="{x0 - 4:.1f}" y="{Y(10**e) + 4:.1f}" '
-                         f'text-anchor="end">{10**e:g}</text>')
-        parts.append(f'<text x="{x0 + plot_w / 2:.1f}" y="{top + plot_h + 30}" '
-                     'text-anchor="middle">time (s)</text>')
-        parts.append(f'<line x1="{x0:.1f}" y1="{Y(metrics.ERROR_TARGET):.1f}" '
-                     f'x2="{x0 + plot_w:.1f}" y2="{Y(metrics.ERROR_TARGET):.1f}" '
-                     'stroke="#888" stroke-dasharray="5,4"/>')
-        by_label = {r["label"]: r for r in rows}
-        front = [by_label[label] for label in result.pareto[question]]
-        points = " ".join(f"{X(r[f'time_{question}_s']):.1f},"
-                          f"{Y(max(own_error(r, question), ERROR_FLOOR)):.1f}" for r in front)
-        parts.append(f'<polyline points="{points}" fill="none" stroke="#d62728" '
-                     'stroke-opacity="0.6" stroke-width="3"/>')
-        for r in rows:
-            x, y = X(r[f"time_{question}_s"]), Y(max(own_error(r, question), ERROR_FLOOR))
-            parts.append(f'<circle cx="{x:.1f}" cy="{y:.1f}" r="4.5" '
-                         f'fill="{colors.get(r["factor"], "#555")}"><title>{r["label"]}</title></circle>')
-        rec = result.recommendations[question]
-        if rec["found"]:
-            r = by_label[rec["run"]]
-            parts.append(f'<circle cx="{X(r[f"time_{question}_s"]):.1f}" '
-                         f'cy="{Y(max(own_error(r, question), ERROR_FLOOR)):.1f}" r="10" '
-                         'fill="none" stroke="#d62728" stroke-width="2"/>')
-    legend_x = left
-    for factor, color in colors.items():
-        if not any(r["factor"] == factor for r in rows):
-            continue
-        parts.append(f'<circle cx="{legend_x}" cy="{height + 10}" r="5" fill="{color}"/>'
-                     f'<text x="{legend_x + 9}" y="{height + 14}">{FACTOR_NAMES[factor]}</text>')
-        legend_x += 40 + 7 * len(FACTOR_NAMES[factor])
-    parts.append(f'<text x="{left}" y="{height + 34}">red line: Pareto front; ring: '
-                 f'recommended; dashed: {100 * metrics.ERROR_TARGET:g} % target; errors below '
-                 f'{ERROR_FLOOR:g} drawn at it</text>')
-    parts.append("</svg>")
-    return "\n".join(parts)

@@ -14,7 +14,7 @@ from mesocrete.cli import main
 from mesocrete.spec import SpecimenSpec
 from mesocrete.studies import metrics
 from mesocrete.studies.convergence import own_error, run_convergence_study
-from mesocrete.studies.report import CSV_COLUMNS, from_dict, markdown, svg_figure, write_outputs
+from mesocrete.studies.report import CSV_COLUMNS, figure, from_dict, markdown, write_outputs
 
 TINY = {"name": "tiny", "geometry": {"width_mm": 8.0, "height_mm": 16.0, "cell_size_mm": 2.0,
                                      "seed": 1},
@@ -120,13 +120,18 @@ def test_outputs(study, tmp_path):
     html = paths["html"].read_text()
     assert "Pareto front" in html and "Plotly.newPlot" in html
     assert "Recommended settings" in paths["txt"].read_text()
-    svg = paths["svg"].read_text()
-    assert svg.startswith("<svg") and svg.count("<circle") >= 3 * len(result.rows)
+    assert set(paths) == {"csv", "json", "html", "txt"}
+    drawn = figure(result)
+    # every run that ran is a point in each of the three panels
+    ok = sum(r["status"] == "ok" for r in result.rows)
+    points = sum(len(trace.x) for trace in drawn.data
+                 if trace.mode == "markers" and trace.name != "recommended")
+    assert points == 3 * ok
     table = markdown(result)
     assert table.count("\n") == len(result.rows) + 1
     # a stored study can be read back and redrawn
     again = from_dict(json.loads(paths["json"].read_text()))
-    assert markdown(again) == table and svg_figure(again) == svg
+    assert markdown(again) == table and figure(again).to_dict() == drawn.to_dict()
 
 
 def test_cli_refuses_bad_input(tmp_path, capsys):
