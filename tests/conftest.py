@@ -11,7 +11,13 @@ import os
 
 import pytest
 
+from mesocrete.mechanics import threading_layers
+
 from .network import reachable
+
+# Tests also call the kernels directly (relax, spring_forces), not only through simulate():
+# the layers an entry point chooses, before any parallel kernel runs in this process.
+threading_layers.configure()
 
 #: The one Redis database the tests use (flushed before and after the session); every
 #: test and subprocess that needs Redis takes this URL.

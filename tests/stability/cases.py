@@ -14,8 +14,8 @@ Cases (name: what is hard about it):
                                the relaxation steps);
   tiny-cells                   several nuclei much closer than the mean spacing (the
                                Poisson-disk sampler prevents it, so the mesh is built
-                               from perturbed nuclei: geometry.mesh_from_nuclei): cells of 0.002 × the mean
-                               area, slivers and very short facets;
+                               from perturbed nuclei, geometry.mesh_from_nuclei): cells
+                               of 0.002 × the mean area, slivers and very short facets;
   tiny-cells-real-mass         the same mesh without mass scaling: the stable step shrinks
                                with the tiny cells, so relaxation cannot converge within
                                solver.max_iterations (lowered to 2000 to keep it short);
