@@ -78,15 +78,17 @@ def differences(golden: dict, numbers: dict) -> list[str]:
             continue
         stored = np.asarray(golden["curve"][name], dtype=float)
         new = np.asarray(numbers["curve"][name], dtype=float)
-        if stored.shape != new.shape:
-            found.append(f"curve column {name!r}: {stored.size} rows, now {new.size}")
-            continue
+        rows = min(stored.size, new.size)  # compared over the rows both have
         scale = float(np.abs(stored).max(initial=0.0))
-        off = np.abs(new - stored) > RELATIVE_TOLERANCE * np.maximum(np.abs(stored), scale)
+        off = (np.abs(new[:rows] - stored[:rows])
+               > RELATIVE_TOLERANCE * np.maximum(np.abs(stored[:rows]), scale))
+        counts = "" if stored.size == new.size else f"{stored.size} rows, now {new.size}; "
         if off.any():
             row = int(np.argmax(off))
-            found.append(f"curve column {name!r}: {int(off.sum())} of {off.size} rows differ "
-                         f"(row {row}: {stored[row]!r}, now {new[row]!r})")
+            found.append(f"curve column {name!r}: {counts}{int(off.sum())} of {rows} rows "
+                         f"differ (row {row}: {float(stored[row])!r}, now {float(new[row])!r})")
+        elif counts:
+            found.append(f"curve column {name!r}: {counts[:-2]}")
     _compare_values("summary", golden["summary"], numbers["summary"], found)
     return found
 
