@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..io.json_values import plain_json
 from . import metrics
 from .convergence import StudyResult, own_error
 
@@ -111,15 +112,12 @@ def print_report(result: StudyResult, file=None) -> None:
     print(f"  ({result.mesh_dependence['note']})", file=file)
 
 
-def _plain(value):
+def _public(value):
+    """The rows without their private ('_'-prefixed) entries, such as the kept curves."""
     if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items() if not k.startswith("_")}
+        return {k: _public(v) for k, v in value.items() if not str(k).startswith("_")}
     if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
+        return [_public(v) for v in value]
     return value
 
 
@@ -132,7 +130,7 @@ def write_csv(result: StudyResult, path: Path) -> None:
 
 
 def to_dict(result: StudyResult) -> dict:
-    return _plain({
+    return plain_json(_public({
         "spec": result.grid.base.model_dump(mode="json"),
         "quick": result.grid.quick,
         "error_target": metrics.ERROR_TARGET,
@@ -145,7 +143,7 @@ def to_dict(result: StudyResult) -> dict:
         "mesh_dependence": result.mesh_dependence,
         "machine": result.machine,
         "wall_time_s": result.wall_time_s,
-    })
+    }))
 
 
 def from_dict(data: dict) -> StudyResult:
