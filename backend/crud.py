@@ -14,7 +14,8 @@ from sqlalchemy import delete, exists, func, select, update
 from sqlalchemy.orm import Session, joinedload
 
 from backend.cost import CostEstimate
-from backend.models import ACTIVE_STATUSES, Run, RunFrame, RunResult, RunTag, Study, utc_now
+from backend.models import (ACTIVE_STATUSES, SCOPES, AccessToken, ArchiveEvent, Run, RunFrame,
+                            RunResult, RunTag, Study, utc_now)
 from mesocrete.presets import preset_names
 from mesocrete.spec import SpecimenSpec
 
@@ -69,19 +70,35 @@ def new_run(*, run_id: str, spec: SpecimenSpec, spec_canonical: str, spec_hash: 
     return NewRun(row=row, tags=tuple(sorted(set(tags))))
 
 
-def insert_runs(session: Session, runs: Sequence[NewRun]) -> None:
-    """Archive new runs in one transaction (committed).
+def insert_runs(session: Session, runs: Sequence[NewRun], *,
+                study: dict[str, Any] | None = None) -> None:
+    """Archive new runs, and the study they make up if given (a `studies` row), in one
+    transaction (committed): a failure part-way leaves neither.
 
     Plain multi-row INSERTs rather than session.add(): the ORM's unit of work was a
     quarter of a POST's cost (bench/bench_api.py), and nothing else needs the objects."""
-    if not runs:
+    if not runs and study is None:
         return
     connection = session.connection()
-    connection.execute(Run.__table__.insert(), [r.row for r in runs])
+    if runs:
+        connection.execute(Run.__table__.insert(), [r.row for r in runs])
     tag_rows = [dict(run_id=r.id, tag=t) for r in runs for t in r.tags]
     if tag_rows:
         connection.execute(RunTag.__table__.insert(), tag_rows)
+    if study is not None:
+        connection.execute(Study.__table__.insert(), [study])
     session.commit()
+
+
+def new_study(*, study_id: str, kind: str, name: str | None, base_spec_hash: str,
+              points: Sequence[dict[str, Any]], client: str | None) -> dict[str, Any]:
+    """A `studies` row for insert_runs: `points` [{label, run_id, roles}] in plan order."""
+    return dict(id=study_id, kind=kind, name=name, base_spec_hash=base_spec_hash,
+                points=list(points), client=client, created_at=utc_now())
+
+
+def get_study(session: Session, *, study_id: str) -> Study | None:
+    return session.get(Study, study_id)
 
 
 def run_spec(run: Run) -> SpecimenSpec:
@@ -219,6 +236,12 @@ def mark_failed(session: Session, *, run_id: str, message: str) -> bool:
                       detail=message, error=message, finished_at=utc_now())
 
 
+def mark_requeued(session: Session, *, run_id: str, detail: str) -> bool:
+    """A running run whose worker died or was stopped goes back to the queue."""
+    return transition(session, run_id=run_id, to="queued", allowed_from=("running",),
+                      detail=detail, worker_name=None, progress=None)
+
+
 def mark_canceled(session: Session, *, run_id: str, detail: str) -> bool:
     return transition(session, run_id=run_id, to="canceled", allowed_from=ACTIVE_STATUSES,
                       detail=detail, finished_at=utc_now())
@@ -289,3 +312,79 @@ def count_results(session: Session, *, run_id: str) -> tuple[int, int]:
     frames = session.scalar(select(func.count()).select_from(RunFrame)
                             .where(RunFrame.run_id == run_id)) or 0
     return results, frames
+
+
+# --- access tokens and the archive's event log ------------------------------------------
+
+def scope_allows(scope: str | None, needed: str) -> bool:
+    """Scopes are ordered: read < write < admin."""
+    return scope is not None and SCOPES.index(scope) >= SCOPES.index(needed)
+
+
+def record_event(session: Session, *, action: str, target: str, actor: str,
+                 detail: dict[str, Any] | None = None) -> None:
+    """Adds the event to the session's transaction (the caller commits)."""
+    session.add(ArchiveEvent(action=action, target=target, actor=actor, detail=detail,
+                             at=utc_now()))
+
+
+def create_token(session: Session, *, token_id: str, name: str, scope: str, token_hash: str,
+                 actor: str) -> AccessToken:
+    if scope not in SCOPES:
+        raise ValueError(f"scope must be one of {', '.join(SCOPES)}, got {scope!r}")
+    token = AccessToken(id=token_id, name=name, scope=scope, token_hash=token_hash,
+                        created_at=utc_now())
+    session.add(token)
+    record_event(session, action="token_created", target=token_id, actor=actor,
+                 detail={"name": name, "scope": scope})
+    session.commit()
+    return token
+
+
+def list_tokens(session: Session) -> list[AccessToken]:
+    return list(session.scalars(select(AccessToken).order_by(AccessToken.created_at)))
+
+
+def revoke_token(session: Session, *, token_id: str, actor: str) -> AccessToken | None:
+    """The token, revoked now (or earlier); None if there is no such token."""
+    token = session.get(AccessToken, token_id)
+    if token is None:
+        return None
+    if token.revoked_at is None:
+        token.revoked_at = utc_now()
+        record_event(session, action="token_revoked", target=token_id, actor=actor,
+                     detail={"name": token.name})
+        session.commit()
+    return token
+
+
+def active_token(session: Session, *, token_hash: str) -> AccessToken | None:
+    return session.scalars(select(AccessToken).where(
+        AccessToken.token_hash == token_hash, AccessToken.revoked_at.is_(None))).first()
+
+
+def any_active_token(session: Session) -> bool:
+    return session.scalar(select(exists().where(AccessToken.revoked_at.is_(None)))) or False
+
+
+def delete_run(session: Session, *, run_id: str, actor: str) -> bool:
+    """Delete an ended run with its results, recording who did (one transaction)."""
+    run = session.get(Run, run_id)
+    if run is None:
+        return False
+    record_event(session, action="run_deleted", target=run_id, actor=actor,
+                 detail={"name": run.name, "status": run.status, "spec_hash": run.spec_hash,
+                         "version": run.version})
+    # Explicit deletes: SQLite enforces ON DELETE CASCADE only with foreign_keys on.
+    for table in (RunFrame, RunResult, RunTag):
+        session.execute(delete(table).where(table.run_id == run_id))
+    session.execute(delete(Run).where(Run.id == run_id))
+    session.commit()
+    return True
+
+
+def list_events(session: Session, *, limit: int, offset: int) -> tuple[list[ArchiveEvent], int]:
+    count = session.scalar(select(func.count()).select_from(ArchiveEvent)) or 0
+    page = session.scalars(select(ArchiveEvent).order_by(ArchiveEvent.id.desc())
+                           .limit(limit).offset(offset)).all()
+    return list(page), count

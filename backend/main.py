@@ -16,6 +16,7 @@ from sqlalchemy.exc import OperationalError
 from sqlalchemy.orm import sessionmaker
 
 import mesocrete
+from backend.api import errors
 from backend.api.main import api_router
 from backend.api.runviews import RunViews
 from backend.api.submissions import SubmitBatcher
@@ -69,6 +70,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def _redis_unavailable(_request: Request, exc: RedisError) -> JSONResponse:
         return JSONResponse({"detail": "The job queue (Redis) is unavailable"}, status_code=503)
 
+    errors.install(app, max_body_bytes=settings.max_body_bytes)
     app.include_router(api_router)
 
     @app.get("/vendor/plotly.min.js", include_in_schema=False)

@@ -138,3 +138,33 @@ class Study(Base):
     points: Mapped[list[Any]] = mapped_column(JSON)
     client: Mapped[str | None] = mapped_column(String(80))
     created_at: Mapped[datetime]
+
+
+SCOPES = ("read", "write", "admin")
+
+
+class AccessToken(Base):
+    """A person's bearer token. Only its SHA-256 is stored: the secret is shown once, at
+    creation. Scopes are ordered (read < write < admin); a revoked token stays listed."""
+
+    __tablename__ = "access_tokens"
+
+    id: Mapped[str] = mapped_column(String(16), primary_key=True)
+    name: Mapped[str] = mapped_column(String(120))
+    scope: Mapped[str] = mapped_column(String(16))
+    token_hash: Mapped[str] = mapped_column(String(64), unique=True)
+    created_at: Mapped[datetime]
+    revoked_at: Mapped[datetime | None]
+
+
+class ArchiveEvent(Base):
+    """What changed the archive beyond submitting (deletions, token changes): who, when."""
+
+    __tablename__ = "archive_events"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    action: Mapped[str] = mapped_column(String(32))
+    target: Mapped[str] = mapped_column(String(64))
+    actor: Mapped[str] = mapped_column(String(160))
+    detail: Mapped[dict[str, Any] | None] = mapped_column(JSON)
+    at: Mapped[datetime] = mapped_column(index=True)

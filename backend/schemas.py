@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import re
 from datetime import datetime
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 from pydantic_core import PydanticCustomError
 
 from mesocrete.spec import SpecimenSpec
 
+#: Most runs one study may have (a larger plan is a 422 before anything is queued).
+MAX_STUDY_RUNS = 40
+StudyKind = Literal["convergence", "seeds", "sweep"]
 RunStatus = Literal["queued", "running", "finished", "failed", "canceled"]
 TAG_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9._:\-/ ]{0,63}$"
 _TAG_RE = re.compile(TAG_PATTERN)
@@ -180,3 +183,125 @@ class FramePublic(FrameBrief):
 
 class Message(BaseModel):
     detail: str
+
+
+# --- parameter studies (backend/api/routes/studies.py) ----------------------------------
+
+class StudyCreate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    kind: StudyKind
+    spec: SpecimenSpec = Field(description="The base specimen of the study.")
+    name: str | None = Field(None, max_length=120, description="Study label.")
+    quick: bool = Field(True, description="convergence: three levels per factor.")
+    seeds: list[Annotated[int, Field(ge=0, lt=2**32)]] = Field(
+        default_factory=lambda: [0, 1, 2, 3, 4], max_length=MAX_STUDY_RUNS,
+        description="seeds: the geometry seeds to run.")
+    parameter: str | None = Field(
+        None, max_length=120, pattern=r"^[a-z_]+(\.[a-z_]+)+$",
+        description="sweep: dotted path of a numeric spec field.")
+    values: list[float] = Field(default_factory=list, max_length=MAX_STUDY_RUNS,
+                                description="sweep: the values of that field.")
+
+
+class StudyPoint(BaseModel):
+    label: str
+    run: RunSubmitted
+    roles: list[str] = Field(default_factory=list,
+                             description="convergence: default, references, factor axes.")
+
+
+class StudySubmitted(BaseModel):
+    id: str
+    url: str
+    kind: str
+    points: list[StudyPoint]
+
+
+class StudyRun(BaseModel):
+    label: str
+    roles: list[str] = Field(default_factory=list)
+    id: str
+    url: str
+    status: str
+    summary: dict[str, Any] | None = None
+    errors: dict[str, float | None] | None = Field(
+        None, description="convergence: relative errors against the study's reference "
+                          "(solver reference for solver factors, mesh reference for cell "
+                          "size) once both are finished.")
+
+
+class StudyPublic(BaseModel):
+    id: str
+    kind: str
+    name: str | None = None
+    count: int
+    finished: int
+    runs: list[StudyRun]
+    statistics: dict[str, dict[str, float | int | None]] | None = Field(
+        None, description="seeds: per quantity (strength_mpa, strain_at_peak, "
+                          "initial_modulus_mpa) n, mean, sd, cv, standard_error, min, max "
+                          "over the finished runs (as `mesocrete study seeds`).")
+
+
+class StudyBrief(BaseModel):
+    id: str
+    url: str
+    kind: str
+    name: str | None = None
+    count: int = Field(description="Points (runs) of the study.")
+    finished: int = Field(description="Of them, runs finished.")
+    created_at: datetime
+
+
+class StudiesPublic(BaseModel):
+    data: list[StudyBrief]
+    count: int = Field(description="Studies matching the filter (all pages).")
+    limit: int
+    offset: int
+
+
+# --- access tokens and the archive's events (backend/api/routes/admin.py) ---------------
+
+Scope = Literal["read", "write", "admin"]
+
+
+class TokenCreate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    name: str = Field(min_length=1, max_length=120, description="Whose token (a person).")
+    scope: Scope = Field(description="read < write (submit, cancel own runs) < admin "
+                                     "(tokens, deletion).")
+
+
+class TokenPublic(BaseModel):
+    id: str
+    name: str
+    scope: Scope
+    created_at: datetime
+    revoked_at: datetime | None = None
+
+
+class TokenCreated(TokenPublic):
+    token: str = Field(description="The secret, shown only once (only its hash is kept).")
+
+
+class TokensPublic(BaseModel):
+    data: list[TokenPublic]
+    count: int
+
+
+class EventPublic(BaseModel):
+    id: int
+    action: str
+    target: str
+    actor: str
+    detail: dict[str, Any] | None = None
+    at: datetime
+
+
+class EventsPublic(BaseModel):
+    data: list[EventPublic]
+    count: int
+    limit: int
+    offset: int

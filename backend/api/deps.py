@@ -1,4 +1,4 @@
-"""Typed dependencies: settings, a database session, the RQ queue, the writing client.
+"""Typed dependencies: settings, a database session, the RQ queue, the caller (Principal).
 
 All are ``async def`` although none awaits: FastAPI runs a plain ``def`` dependency in
 its thread pool, one hop per dependency per request, which dominated the latency of the
@@ -8,16 +8,17 @@ closing a Session only borrows a pooled connection; the queries run in the endpo
 
 from __future__ import annotations
 
-import hashlib
-import hmac
 from collections.abc import AsyncIterator
 from typing import Annotated
 
-from fastapi import Depends, HTTPException, Request, status
+from fastapi import Depends, Request
+from fastapi.concurrency import run_in_threadpool
+from fastapi.exceptions import RequestValidationError
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from rq import Queue
 from sqlalchemy.orm import Session
 
+from backend.access import Principal, authorize, identify
 from backend.api.submissions import SubmitBatcher
 from backend.core.config import Settings, get_settings
 
@@ -43,29 +44,52 @@ async def get_submissions(request: Request) -> SubmitBatcher:
 #: running settings).
 MAX_PAGE_SIZE = get_settings().max_page_size
 
+def page_limit(limit: int | None, settings: Settings) -> int:
+    """A list page's size, one rule for every listing: the default when not given, a 422
+    when over the running settings' maximum (never silently clamped)."""
+    if limit is None:
+        return min(settings.default_page_size, settings.max_page_size)
+    if limit > settings.max_page_size:
+        raise RequestValidationError([{
+            "loc": ("query", "limit"), "type": "less_than_equal", "input": limit,
+            "msg": f"Input should be less than or equal to {settings.max_page_size}"}])
+    return limit
+
+
 SettingsDep = Annotated[Settings, Depends(get_app_settings)]
 SessionDep = Annotated[Session, Depends(get_db)]
 QueueDep = Annotated[Queue, Depends(get_queue)]
 SubmissionsDep = Annotated[SubmitBatcher, Depends(get_submissions)]
 
-_bearer = HTTPBearer(auto_error=False, description="Needed to write when WRITE_TOKENS is set.")
+_bearer = HTTPBearer(
+    auto_error=False,
+    description="An access token (`mesocrete token create`). Needed to write once a token "
+                "exists, and always for admin operations.")
+BearerDep = Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)]
 
 
-async def get_write_client(request: Request, settings: SettingsDep,
-                     credentials: Annotated[HTTPAuthorizationCredentials | None,
-                                            Depends(_bearer)]) -> str:
-    """Who is writing: ``token:<digest>`` when tokens are configured (and required), else
-    ``ip:<address>``. Used for authorisation and for the per-client run limit."""
-    tokens = settings.write_token_list
-    if tokens:
-        given = credentials.credentials if credentials else ""
-        if not given or not any(hmac.compare_digest(given.encode(), t.encode()) for t in tokens):
-            raise HTTPException(status.HTTP_401_UNAUTHORIZED,
-                                "A valid write token is required (Authorization: Bearer <token>)",
-                                headers={"WWW-Authenticate": "Bearer"})
-        return "token:" + hashlib.sha256(given.encode()).hexdigest()[:16]
-    host = request.client.host if request.client else "unknown"
-    return f"ip:{host}"
+def require(needed: str):
+    """A dependency giving the caller's Principal if it may do what needs scope `needed`
+    (backend.access): 401/403 otherwise."""
+
+    async def principal(request: Request, settings: SettingsDep,
+                        credentials: BearerDep) -> Principal:
+        secret = credentials.credentials if credentials else None
+        address = request.client.host if request.client else "unknown"
+        if secret is None and needed == "read" and settings.anonymous_read_allowed:
+            return Principal(client=f"ip:{address}", scope=None)     # no query needed
+
+        def check() -> Principal:
+            with request.app.state.sessionmaker() as session:
+                found = identify(session, secret=secret, address=address)
+                authorize(session, principal=found, needed=needed, settings=settings)
+                return found
+
+        return await run_in_threadpool(check)
+
+    return principal
 
 
-WriteClientDep = Annotated[str, Depends(get_write_client)]
+ReadDep = Annotated[Principal, Depends(require("read"))]
+WriteDep = Annotated[Principal, Depends(require("write"))]
+AdminDep = Annotated[Principal, Depends(require("admin"))]

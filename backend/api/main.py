@@ -1,9 +1,10 @@
 from fastapi import APIRouter
 
-from backend.api.routes import health, presets, simulations, studies
+from backend.api.routes import admin, health, presets, simulations, studies
 
 api_router = APIRouter(prefix="/api")
 api_router.include_router(health.router)
 api_router.include_router(presets.router)
 api_router.include_router(simulations.router)
 api_router.include_router(studies.router)
+api_router.include_router(admin.router)

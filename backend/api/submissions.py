@@ -16,8 +16,8 @@ from __future__ import annotations
 import uuid
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
-from fastapi import HTTPException
 from redis.exceptions import RedisError
 from rq import Queue
 from sqlalchemy.orm import Session, sessionmaker
@@ -42,19 +42,38 @@ class Submission:
     client: str
 
 
+class SubmissionRefused(Exception):
+    """A submission not archived (the routes map each kind to its HTTP status)."""
+
+
+class ActiveRunLimit(SubmissionRefused):
+    """The client already has its maximum of queued + running runs (429)."""
+
+
+class TooCostly(SubmissionRefused):
+    """The spec's estimated solver time is over the limit (422)."""
+
+
+class QueueUnavailable(SubmissionRefused):
+    """Redis did not take the jobs; the runs were recorded failed (503)."""
+
+
 @dataclass(frozen=True)
 class Outcome:
-    """What became of a submission: the answer (a RunSubmitted, or the HTTPException to
-    raise for it), and for a new run archived and enqueued, its row."""
+    """What became of a submission: the answer (a RunSubmitted, or why it was refused),
+    and for a new run archived and enqueued, its row."""
 
-    answer: RunSubmitted | HTTPException
+    answer: RunSubmitted | SubmissionRefused
     run: crud.NewRun | None = None
 
 
 def archive_and_enqueue(session: Session, *, queue: Queue, settings: Settings,
-                        submissions: Sequence[Submission]) -> list[Outcome]:
-    """One outcome per submission, in order (429: the client's limit of active runs;
-    503: Redis unreachable). Database errors propagate (the whole batch is rolled back)."""
+                        submissions: Sequence[Submission],
+                        study: dict[str, Any] | None = None) -> list[Outcome]:
+    """One outcome per submission, in order. With `study` (a crud.new_study row) it is all
+    or nothing: the first refusal is raised before anything is written, and the study is
+    archived with its runs in one transaction. Database errors propagate (the whole batch
+    is rolled back)."""
     version = mesocrete.__version__
     canonical = [s.spec.canonical_json() for s in submissions]
     hashes = [hash_canonical(c) for c in canonical]
@@ -62,7 +81,7 @@ def archive_and_enqueue(session: Session, *, queue: Queue, settings: Settings,
     limit = settings.max_active_runs_per_client
     active = (crud.count_active_runs(session, clients=[s.client for s in submissions])
               if limit else {})
-    answers: list[RunSubmitted | HTTPException] = []
+    answers: list[RunSubmitted | SubmissionRefused] = []
     new: list[crud.NewRun] = []
     for submission, spec_canonical, spec_hash in zip(submissions, canonical, hashes):
         if spec_hash in cached:
@@ -71,15 +90,25 @@ def archive_and_enqueue(session: Session, *, queue: Queue, settings: Settings,
                                         cached=True, spec_hash=spec_hash, version=version,
                                         summary=hit.summary))
             continue
-        if limit and active.get(submission.client, 0) >= limit:
-            answers.append(HTTPException(
-                429, f"This client already has {limit} queued or running runs; "
-                     "wait for them or cancel some"))
-            continue
-        active[submission.client] = active.get(submission.client, 0) + 1
         cost = estimate_cost(submission.spec, spring_updates_per_s=settings.spring_updates_per_s,
                              timeout_min_s=settings.job_timeout_min_s,
                              timeout_max_s=settings.job_timeout_max_s)
+        refusal: SubmissionRefused | None = None
+        if cost.seconds > settings.max_estimated_seconds:
+            refusal = TooCostly(
+                f"the run is estimated at {cost.seconds:.3g} s of solver time "
+                f"({cost.cells} cells); the limit is {settings.max_estimated_seconds:.3g} s: "
+                "use coarser cells, a smaller specimen or fewer load increments")
+        elif limit and active.get(submission.client, 0) >= limit:
+            refusal = ActiveRunLimit(
+                f"This client already has {limit} queued or running runs; "
+                "wait for them or cancel some")
+        if refusal is not None:
+            if study is not None:
+                raise refusal
+            answers.append(refusal)
+            continue
+        active[submission.client] = active.get(submission.client, 0) + 1
         run = crud.new_run(run_id=str(uuid.uuid4()), spec=submission.spec,
                            spec_canonical=spec_canonical, spec_hash=spec_hash, version=version,
                            name=submission.name, tags=submission.tags,
@@ -87,13 +116,18 @@ def archive_and_enqueue(session: Session, *, queue: Queue, settings: Settings,
         new.append(run)
         answers.append(RunSubmitted(id=run.id, url=run_url(run.id), status="queued",
                                     cached=False, spec_hash=spec_hash, version=version))
-    crud.insert_runs(session, new)
+    if study is not None:
+        ids = iter(a.id for a in answers)
+        study = {**study, "points": [{**point, "run_id": next(ids)} for point in study["points"]]}
+    crud.insert_runs(session, new, study=study)
     try:
         enqueue_runs(queue, runs=new, settings=settings)
     except RedisError as exc:
         for run in new:
             crud.mark_failed(session, run_id=run.id, message=f"could not enqueue the job: {exc}")
-        unreachable = HTTPException(503, "The job queue (Redis) is unreachable; try again later")
+        unreachable = QueueUnavailable("The job queue (Redis) is unreachable; try again later")
+        if study is not None:
+            raise unreachable from exc
         failed = {run.id for run in new}
         return [Outcome(unreachable if isinstance(a, RunSubmitted) and a.id in failed else a)
                 for a in answers]
@@ -117,7 +151,7 @@ class SubmitBatcher:
         outcome = await self._write_batch(submission)
         if outcome.run is not None and self._views is not None:
             self._views.keep_new(outcome.run)
-        if isinstance(outcome.answer, HTTPException):
+        if isinstance(outcome.answer, SubmissionRefused):
             raise outcome.answer
         return outcome.answer
 

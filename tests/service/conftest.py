@@ -75,6 +75,50 @@ def fresh_database_url(kind: str, request, tmp_path_factory) -> str:
     return request.getfixturevalue("postgres_url")
 
 
+@pytest.fixture
+def private_postgres_url(postgres_url):
+    """A PostgreSQL database of this test alone (created here, dropped after)."""
+    import psycopg
+
+    name = f"mesocrete_private_{uuid.uuid4().hex[:10]}"
+    with psycopg.connect(PG_ADMIN_URL, autocommit=True) as admin:
+        admin.execute(f'CREATE DATABASE "{name}"')
+    yield postgres_url.rsplit("/", 1)[0] + f"/{name}"
+    with psycopg.connect(PG_ADMIN_URL, autocommit=True) as admin:
+        admin.execute(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def private_archive(request, tmp_path, redis_url) -> str:
+    """A migrated archive of this test alone: for tests that create access tokens (which
+    close the archive to anonymous writers) or need the archive's full contents."""
+    from backend.migrate import upgrade
+
+    if request.param == "sqlite":
+        url = f"sqlite:///{tmp_path / 'private.db'}"
+    else:
+        url = request.getfixturevalue("private_postgres_url")
+    upgrade(url)
+    return url
+
+
+def make_token(database_url: str, scope: str, name: str = "tester") -> str:
+    """A new access token in the archive (as `mesocrete token create` makes it): its secret."""
+    from backend import crud
+    from backend.access import hash_secret, new_secret
+    from backend.core.db import session_factory
+
+    token_id, secret = new_secret()
+    with session_factory(database_url)() as session:
+        crud.create_token(session, token_id=token_id, name=name, scope=scope,
+                          token_hash=hash_secret(secret), actor="test")
+    return secret
+
+
+def bearer(secret: str) -> dict[str, str]:
+    return {"Authorization": f"Bearer {secret}"}
+
+
 @pytest.fixture(scope="session", params=["sqlite", "postgresql"])
 def archive(request, tmp_path_factory, redis_url) -> str:
     """A migrated archive (one per backend and session); tests make their own runs."""

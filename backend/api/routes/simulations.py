@@ -13,10 +13,11 @@ from fastapi import APIRouter, HTTPException, Path, Query, Request, Response
 from redis.exceptions import RedisError
 
 from backend import crud
-from backend.api.deps import (MAX_PAGE_SIZE, QueueDep, SessionDep, SettingsDep, SubmissionsDep,
-                              WriteClientDep)
+from backend.api.deps import (MAX_PAGE_SIZE, AdminDep, QueueDep, ReadDep, SessionDep, SettingsDep,
+                              SubmissionsDep, WriteDep, page_limit)
+from backend.api.errors import http_error
 from backend.api.presenters import brief_fields, run_public
-from backend.api.submissions import Submission
+from backend.api.submissions import Submission, SubmissionRefused
 from backend.jobqueue import cancel as cancel_job
 from backend.jobqueue import reconcile
 from backend.models import Run, RunResult
@@ -27,10 +28,11 @@ from mesocrete.mechanics.result import CURVE_COLUMNS
 
 router = APIRouter(prefix="/simulations", tags=["simulations"])
 
-#: Upper bound of `limit` in the schema (the app's Settings may lower it).
-
 NOT_FOUND = {404: {"model": Message, "description": "Run not found"}}
 NO_RESULTS = {409: {"model": Message, "description": "The run has no results (yet)"}}
+#: Reading needs a `read` token once tokens exist, unless anonymous reading is on.
+READ = {401: {"model": Message}, 403: {"model": Message}}
+WRITE = {401: {"model": Message}, 403: {"model": Message}}
 
 
 def _run_or_404(session, run_id: str) -> Run:
@@ -58,13 +60,19 @@ def _utc(value: datetime | None) -> datetime | None:
 @router.post(
     "", status_code=202, response_model=RunSubmitted,
     responses={200: {"model": RunSubmitted, "description": "Identical spec already run: the archived run"},
-               401: {"model": Message}, 429: {"model": Message}, 503: {"model": Message}})
+               **WRITE, 413: {"model": Message}, 429: {"model": Message},
+               503: {"model": Message}})
 async def submit_simulation(body: RunCreate, submissions: SubmissionsDep,
-                            client: WriteClientDep) -> Response:
+                            caller: WriteDep) -> Response:
     """Validate, hash, return the archived run for an identical spec and solver version
-    (200, `cached: true`), else archive and enqueue a new run (202)."""
-    submitted = await submissions.submit(
-        Submission(spec=body.spec, name=body.name, tags=body.tags, client=client))
+    (200, `cached: true`), else archive and enqueue a new run (202). Refused before
+    anything is queued: over the cell or cost limit (422), the caller's active-run limit
+    (429), a body over the size limit (413)."""
+    try:
+        submitted = await submissions.submit(
+            Submission(spec=body.spec, name=body.name, tags=body.tags, client=caller.client))
+    except SubmissionRefused as exc:
+        raise http_error(exc) from None
     # Encoded here: FastAPI would validate the RunSubmitted a second time.
     headers = {} if submitted.cached else {"Location": submitted.url}
     return Response(submitted.model_dump_json(), status_code=200 if submitted.cached else 202,
@@ -73,9 +81,9 @@ async def submit_simulation(body: RunCreate, submissions: SubmissionsDep,
 
 # --- list and inspect --------------------------------------------------------------------
 
-@router.get("", response_model=RunsPublic, responses={422: {"model": Message}})
+@router.get("", response_model=RunsPublic, responses={**READ, 422: {"model": Message}})
 def list_simulations(
-    session: SessionDep, settings: SettingsDep,
+    session: SessionDep, settings: SettingsDep, _caller: ReadDep,
     status: RunStatus | None = None,
     preset: Annotated[str | None, Query(max_length=32, description="Paper preset, e.g. C1")] = None,
     tag: Annotated[list[str], Query(description="Runs carrying every given tag")] = [],
@@ -86,20 +94,17 @@ def list_simulations(
     offset: Annotated[int, Query(ge=0, le=2**31 - 1)] = 0,
 ) -> RunsPublic:
     """Archived runs, newest first, with filters and paging (`count` = all matches)."""
-    limit = limit or settings.default_page_size
-    if limit > settings.max_page_size:
-        raise HTTPException(422, f"limit must be at most {settings.max_page_size}")
+    limit = page_limit(limit, settings)
     filters = crud.RunFilters(status=status, preset=preset, tags=tuple(tag), q=q,
                               created_after=_utc(created_after),
                               created_before=_utc(created_before))
-    runs, count = crud.list_runs(session, filters=filters, limit=min(limit, settings.max_page_size),
-                                 offset=offset)
+    runs, count = crud.list_runs(session, filters=filters, limit=limit, offset=offset)
     return RunsPublic(data=[RunBrief(**brief_fields(r, None)) for r in runs], count=count,
                       limit=limit, offset=offset)
 
 
-@router.get("/{run_id}", response_model=RunPublic, responses=NOT_FOUND)
-async def get_simulation(run_id: str, request: Request) -> Response:
+@router.get("/{run_id}", response_model=RunPublic, responses={**NOT_FOUND, **READ})
+async def get_simulation(run_id: str, request: Request, _caller: ReadDep) -> Response:
     """Spec, status, live progress, summary, error, timestamps and status history."""
     body = await request.app.state.run_views.answer(run_id)
     if body is None:
@@ -108,13 +113,16 @@ async def get_simulation(run_id: str, request: Request) -> Response:
 
 
 @router.post("/{run_id}/cancel", response_model=RunPublic,
-             responses={**NOT_FOUND, 401: {"model": Message},
+             responses={**NOT_FOUND, **WRITE,
                         409: {"model": Message, "description": "The run already ended"}})
 def cancel_simulation(run_id: str, session: SessionDep, queue: QueueDep,
-                      settings: SettingsDep, client: WriteClientDep,
+                      settings: SettingsDep, caller: WriteDep,
                       request: Request) -> RunPublic:
-    """Cancel a queued run or stop a running one (the run records `canceled`)."""
+    """Cancel a queued run or stop a running one (the run records `canceled`). A `write`
+    token cancels its own runs; an `admin` token any."""
     run = _run_or_404(session, run_id)
+    if caller.scope == "write" and not caller.owns(run.client):
+        raise HTTPException(403, "A write token may cancel only the runs it submitted")
     reconcile(session, run=run, queue=queue, settings=settings)
     if run.status == "canceled":
         return run_public(run)
@@ -124,10 +132,25 @@ def cancel_simulation(run_id: str, session: SessionDep, queue: QueueDep,
         action = cancel_job(queue, run_id=run.id)
     except RedisError:
         raise HTTPException(503, "The job queue (Redis) is unreachable; try again later")
-    crud.mark_canceled(session, run_id=run.id, detail=f"canceled by {client} (job {action})")
+    crud.mark_canceled(session, run_id=run.id, detail=f"canceled by {caller.client} (job {action})")
     request.app.state.run_views.forget(run.id)
     session.refresh(run)
     return run_public(run)
+
+
+@router.delete("/{run_id}", status_code=204,
+               responses={**NOT_FOUND, **WRITE,
+                          409: {"model": Message, "description": "The run is still active"}})
+def delete_simulation(run_id: str, session: SessionDep, caller: AdminDep,
+                      request: Request) -> Response:
+    """Delete an ended run and its results (admin only; recorded in GET /api/events).
+    Archived runs are otherwise never changed."""
+    run = _run_or_404(session, run_id)
+    if run.status in ("queued", "running"):
+        raise HTTPException(409, f"Run is {run.status}: cancel it first")
+    crud.delete_run(session, run_id=run.id, actor=caller.client)
+    request.app.state.run_views.forget(run.id)
+    return Response(status_code=204)
 
 
 # --- results -----------------------------------------------------------------------------
@@ -138,8 +161,8 @@ def _accepts_gzip(request: Request) -> bool:
 
 @router.get("/{run_id}/mesh", responses={200: {"content": {"application/json": {}},
                                                "description": "Compact mesh JSON (DESIGN §6)"},
-                                         **NOT_FOUND, **NO_RESULTS})
-def get_mesh(run_id: str, session: SessionDep, request: Request,
+                                         **NOT_FOUND, **NO_RESULTS, **READ})
+def get_mesh(run_id: str, session: SessionDep, request: Request, _caller: ReadDep,
              layout: Literal["compact", "nested"] = "compact") -> Response:
     """The mesh as JSON (mm). `compact` (default, for the viewer): flat `vertices`,
     CSR `cells.vertex_offsets`/`cells.vertex_indices`, integer `cells.phase` with
@@ -177,8 +200,8 @@ def _curve_json(curve: dict[str, np.ndarray]) -> dict[str, Any]:
 
 
 @router.get("/{run_id}/curve", response_model=Curve,
-            responses={200: {"content": {"text/csv": {}}}, **NOT_FOUND, **NO_RESULTS})
-def get_curve(run_id: str, session: SessionDep,
+            responses={200: {"content": {"text/csv": {}}}, **NOT_FOUND, **NO_RESULTS, **READ})
+def get_curve(run_id: str, session: SessionDep, _caller: ReadDep,
               format: Literal["json", "csv"] = "json") -> Any:
     """The stress-strain curve and energy terms, one row per converged load increment."""
     run = _run_or_404(session, run_id)
@@ -190,8 +213,8 @@ def get_curve(run_id: str, session: SessionDep,
 
 
 @router.get("/{run_id}/frames", response_model=FramesPublic,
-            responses={**NOT_FOUND, **NO_RESULTS})
-def list_frames(run_id: str, session: SessionDep) -> FramesPublic:
+            responses={**NOT_FOUND, **NO_RESULTS, **READ})
+def list_frames(run_id: str, session: SessionDep, _caller: ReadDep) -> FramesPublic:
     """Recorded frames: index, strain, stress, whether it is the peak."""
     run = _run_or_404(session, run_id)
     _result_or_409(session, run)
@@ -211,9 +234,10 @@ def _float_list_json(values: np.ndarray) -> str:
             responses={200: {"model": FramePublic,
                              "content": {"application/octet-stream": {}},
                              "description": "JSON (flat arrays) or ?format=npz"},
-                       **NOT_FOUND, **NO_RESULTS})
+                       **NOT_FOUND, **NO_RESULTS, **READ})
 def get_frame(run_id: str, index: Annotated[int, Path(ge=0, le=2**31 - 1)],
-              session: SessionDep, format: Literal["json", "npz"] = "json") -> Response:
+              session: SessionDep, _caller: ReadDep,
+              format: Literal["json", "npz"] = "json") -> Response:
     """One frame: crack width per facet and u, v, θ per body as flat arrays (or the
     compressed npz with `crack_width` (n_facets,) and `displacement` (n_cells, 3))."""
     run = _run_or_404(session, run_id)
@@ -252,9 +276,9 @@ def _pick_frame(session, run: Run, frame: int | None):
             responses={200: {"content": {"application/json": {}, "text/csv": {},
                                          "application/xml": {}},
                              "description": "A downloadable file"},
-                       **NOT_FOUND, **NO_RESULTS})
+                       **NOT_FOUND, **NO_RESULTS, **READ})
 def export_simulation(
-    run_id: str, session: SessionDep,
+    run_id: str, session: SessionDep, _caller: ReadDep,
     format: Literal["json", "csv", "vtu"] = "json",
     frame: Annotated[int | None, Query(ge=0, le=2**31 - 1,
                                        description="Frame index (VTU default: the peak frame, else the last)")] = None,

@@ -19,19 +19,20 @@ from __future__ import annotations
 
 import math
 import uuid
-from datetime import datetime
-from typing import Annotated, Any, Literal
+from typing import Annotated
 
 import numpy as np
 from fastapi import APIRouter, HTTPException, Path, Query, status
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import ValidationError
 
 from backend import crud
-from backend.api.deps import MAX_PAGE_SIZE, QueueDep, SessionDep, SettingsDep, WriteClientDep
+from backend.api.deps import (MAX_PAGE_SIZE, QueueDep, ReadDep, SessionDep, SettingsDep, WriteDep,
+                              page_limit)
+from backend.api.errors import http_error
 from backend.api.presenters import run_url, study_url
-from backend.api.submissions import Submission, archive_and_enqueue
-from backend.models import Study, utc_now
-from backend.schemas import Message, RunSubmitted
+from backend.api.submissions import Submission, SubmissionRefused, archive_and_enqueue
+from backend.schemas import (MAX_STUDY_RUNS, Message, StudiesPublic, StudyBrief, StudyCreate,
+                             StudyKind, StudyPoint, StudyPublic, StudyRun, StudySubmitted)
 from mesocrete.io.arrays import curve_from_npz
 from mesocrete.spec import SpecimenSpec
 from mesocrete.studies.grid import convergence_grid
@@ -40,83 +41,7 @@ from mesocrete.studies.seeds import QUANTITIES, describe
 
 router = APIRouter(prefix="/studies", tags=["studies"])
 
-MAX_POINTS = 40
 STUDY_TAG = "study:"
-StudyKind = Literal["convergence", "seeds", "sweep"]
-
-
-class StudyCreate(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-
-    kind: StudyKind
-    spec: SpecimenSpec = Field(description="The base specimen of the study.")
-    name: str | None = Field(None, max_length=120, description="Study label.")
-    quick: bool = Field(True, description="convergence: three levels per factor.")
-    seeds: list[Annotated[int, Field(ge=0, lt=2**32)]] = Field(
-        default_factory=lambda: [0, 1, 2, 3, 4], max_length=MAX_POINTS,
-        description="seeds: the geometry seeds to run.")
-    parameter: str | None = Field(
-        None, max_length=120, pattern=r"^[a-z_]+(\.[a-z_]+)+$",
-        description="sweep: dotted path of a numeric spec field.")
-    values: list[float] = Field(default_factory=list, max_length=MAX_POINTS,
-                                description="sweep: the values of that field.")
-
-
-class StudyPoint(BaseModel):
-    label: str
-    run: RunSubmitted
-    roles: list[str] = Field(default_factory=list,
-                             description="convergence: default, references, factor axes.")
-
-
-class StudySubmitted(BaseModel):
-    id: str
-    url: str
-    kind: str
-    points: list[StudyPoint]
-
-
-class StudyRun(BaseModel):
-    label: str
-    roles: list[str] = Field(default_factory=list)
-    id: str
-    url: str
-    status: str
-    summary: dict[str, Any] | None = None
-    errors: dict[str, float | None] | None = Field(
-        None, description="convergence: relative errors against the study's reference "
-                          "(solver reference for solver factors, mesh reference for cell "
-                          "size) once both are finished.")
-
-
-class StudyPublic(BaseModel):
-    id: str
-    kind: str
-    name: str | None = None
-    count: int
-    finished: int
-    runs: list[StudyRun]
-    statistics: dict[str, dict[str, float | int | None]] | None = Field(
-        None, description="seeds: per quantity (strength_mpa, strain_at_peak, "
-                          "initial_modulus_mpa) n, mean, sd, cv, standard_error, min, max "
-                          "over the finished runs (as `mesocrete study seeds`).")
-
-
-class StudyBrief(BaseModel):
-    id: str
-    url: str
-    kind: str
-    name: str | None = None
-    count: int = Field(description="Points (runs) of the study.")
-    finished: int = Field(description="Of them, runs finished.")
-    created_at: datetime
-
-
-class StudiesPublic(BaseModel):
-    data: list[StudyBrief]
-    count: int = Field(description="Studies matching the filter (all pages).")
-    limit: int
-    offset: int
 
 
 def _invalid(field: str, message: str) -> HTTPException:
@@ -153,36 +78,37 @@ def _points(body: StudyCreate) -> list[tuple[str, SpecimenSpec]]:
 
 
 @router.post("", status_code=status.HTTP_202_ACCEPTED, response_model=StudySubmitted,
-             responses={401: {"model": Message}, 429: {"model": Message},
+             responses={401: {"model": Message}, 403: {"model": Message},
+                        413: {"model": Message}, 429: {"model": Message},
                         503: {"model": Message}})
 def submit_study(body: StudyCreate, session: SessionDep, queue: QueueDep,
-                 settings: SettingsDep, client: WriteClientDep) -> StudySubmitted:
-    """Queue every point of the study as a run (archived identical runs are reused)."""
+                 settings: SettingsDep, caller: WriteDep) -> StudySubmitted:
+    """Queue every point of the study as a run (archived identical runs are reused). All
+    or nothing: a point over a limit refuses the study before anything is queued, and the
+    study is archived with its runs in one transaction."""
     if body.kind == "convergence":
         grid = convergence_grid(body.spec, quick=body.quick)
         plan = [(p.label, p.spec, list(p.roles)) for p in grid.points]
     else:
         plan = [(label, spec, []) for label, spec in _points(body)]
-    if len(plan) > MAX_POINTS:
-        raise _invalid("kind", f"the study has {len(plan)} runs; at most {MAX_POINTS}")
+    if len(plan) > MAX_STUDY_RUNS:
+        raise _invalid("kind", f"the study has {len(plan)} runs; at most {MAX_STUDY_RUNS}")
     study_id = str(uuid.uuid4())
     label = body.name or body.spec.name or body.kind
-    answers = [outcome.answer for outcome in archive_and_enqueue(
-        session, queue=queue, settings=settings,
-        submissions=[Submission(spec=spec, name=f"{label} · {point_label}",
-                                tags=[STUDY_TAG + study_id], client=client)
-                     for point_label, spec, _ in plan])]
-    refused = next((a for a in answers if isinstance(a, HTTPException)), None)
-    if refused is not None:
-        raise refused          # the accepted points stay archived and queued, as runs
-    points = [StudyPoint(label=point_label, run=run, roles=roles)
-              for (point_label, _, roles), run in zip(plan, answers)]
-    session.add(Study(id=study_id, kind=body.kind, name=body.name,
-                      base_spec_hash=body.spec.spec_hash(), client=client,
-                      points=[{"label": p.label, "run_id": p.run.id, "roles": p.roles}
-                              for p in points],
-                      created_at=utc_now()))
-    session.commit()
+    study = crud.new_study(study_id=study_id, kind=body.kind, name=body.name,
+                           base_spec_hash=body.spec.spec_hash(), client=caller.client,
+                           points=[{"label": point_label, "roles": roles}
+                                   for point_label, _, roles in plan])
+    try:
+        outcomes = archive_and_enqueue(
+            session, queue=queue, settings=settings, study=study,
+            submissions=[Submission(spec=spec, name=f"{label} · {point_label}",
+                                    tags=[STUDY_TAG + study_id], client=caller.client)
+                         for point_label, spec, _ in plan])
+    except SubmissionRefused as exc:
+        raise http_error(exc) from None
+    points = [StudyPoint(label=point_label, run=outcome.answer, roles=roles)
+              for (point_label, _, roles), outcome in zip(plan, outcomes)]
     return StudySubmitted(id=study_id, url=study_url(study_id), kind=body.kind,
                           points=points)
 
@@ -191,15 +117,16 @@ def _finite(value: float) -> float | None:
     return value if math.isfinite(value) else None
 
 
-@router.get("", response_model=StudiesPublic, responses={422: {"model": Message}})
+@router.get("", response_model=StudiesPublic,
+            responses={401: {"model": Message}, 403: {"model": Message}, 422: {"model": Message}})
 def list_studies(
-    session: SessionDep, settings: SettingsDep,
+    session: SessionDep, settings: SettingsDep, _caller: ReadDep,
     kind: StudyKind | None = None,
     limit: Annotated[int | None, Query(ge=1, le=MAX_PAGE_SIZE)] = None,
     offset: Annotated[int, Query(ge=0, le=2**31 - 1)] = 0,
 ) -> StudiesPublic:
     """The archive's studies, newest first, with how many of their runs have finished."""
-    limit = min(limit or settings.default_page_size, settings.max_page_size)
+    limit = page_limit(limit, settings)
     studies, count = crud.list_studies(session, kind=kind, limit=limit, offset=offset)
     statuses = crud.run_statuses(
         session, run_ids=[p["run_id"] for study in studies for p in study.points])
@@ -212,9 +139,11 @@ def list_studies(
 
 
 @router.get("/{study_id}", response_model=StudyPublic,
-            responses={404: {"model": Message, "description": "Study not found"}})
-def get_study(study_id: Annotated[str, Path(max_length=64)], session: SessionDep) -> StudyPublic:
-    study = session.get(Study, study_id)
+            responses={404: {"model": Message, "description": "Study not found"},
+                       401: {"model": Message}, 403: {"model": Message}})
+def get_study(study_id: Annotated[str, Path(max_length=64)], session: SessionDep,
+              _caller: ReadDep) -> StudyPublic:
+    study = crud.get_study(session, study_id=study_id)
     if study is None:
         raise HTTPException(404, "Study not found")
     members = []

@@ -1,0 +1,126 @@
+"""Every request error is a 4xx that names the field and why, whatever the body holds.
+
+- Domain refusals (backend.api.submissions, backend.access) map to their status here,
+  in one table; the routes raise `http_error(exc)`.
+- Validation errors: FastAPI's own handler echoes the offending input, and a NaN or
+  Infinity in it (Python's json accepts them) made that answer unserialisable: a 500.
+  Here the echo is made plain JSON: non-finite numbers as strings, long or deep inputs
+  cut short.
+- Bodies over Settings.max_body_bytes are refused (413) before they are read: from the
+  Content-Length when given, else by counting the chunks as they arrive.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+from fastapi import FastAPI, HTTPException, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+from backend.access import AccessDenied
+from backend.api.submissions import (ActiveRunLimit, QueueUnavailable, SubmissionRefused,
+                                     TooCostly)
+
+_STATUS = {ActiveRunLimit: 429, TooCostly: 422, QueueUnavailable: 503}
+
+
+def http_error(exc: SubmissionRefused | AccessDenied) -> HTTPException:
+    if isinstance(exc, AccessDenied):
+        headers = {"WWW-Authenticate": "Bearer"} if exc.status == 401 else None
+        return HTTPException(exc.status, str(exc), headers=headers)
+    return HTTPException(_STATUS.get(type(exc), 422), str(exc))
+
+
+_ECHO_DEPTH = 4
+_ECHO_ITEMS = 20
+_ECHO_CHARS = 200
+
+
+def plain(value: Any, depth: int = 0) -> Any:
+    """`value` as strict JSON, shortened: it is echoed back to show what was wrong."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else str(value)
+    if value is None or isinstance(value, (bool, int)):
+        return value
+    if isinstance(value, str):
+        return value if len(value) <= _ECHO_CHARS else value[:_ECHO_CHARS] + "…"
+    if depth >= _ECHO_DEPTH:
+        return "…"
+    if isinstance(value, dict):
+        items = list(value.items())[:_ECHO_ITEMS]
+        return {str(k)[:_ECHO_CHARS]: plain(v, depth + 1) for k, v in items}
+    if isinstance(value, (list, tuple)):
+        return [plain(v, depth + 1) for v in list(value)[:_ECHO_ITEMS]]
+    return plain(str(value), depth)
+
+
+async def _validation_error(_request: Request, exc: RequestValidationError) -> JSONResponse:
+    errors = [{"loc": [plain(part) for part in error.get("loc", ())],
+               "msg": plain(error.get("msg", "")), "type": plain(error.get("type", "")),
+               **({"input": plain(error["input"])} if "input" in error else {}),
+               **({"ctx": plain(error["ctx"])} if error.get("ctx") else {})}
+              for error in exc.errors()[:_ECHO_ITEMS]]
+    return JSONResponse({"detail": errors}, status_code=422)
+
+
+async def _access_denied(_request: Request, exc: AccessDenied) -> JSONResponse:
+    error = http_error(exc)
+    return JSONResponse({"detail": error.detail}, status_code=error.status_code,
+                        headers=error.headers)
+
+
+class BodyLimit:
+    """ASGI middleware: 413 for a body over `max_bytes`, before the app reads it."""
+
+    def __init__(self, app: ASGIApp, max_bytes: int):
+        self.app, self.max_bytes = app, max_bytes
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        length = dict(scope["headers"]).get(b"content-length")
+        if length is not None and (not length.isdigit() or int(length) > self.max_bytes):
+            await self._refuse(send)
+            return
+        if length is not None or scope["method"] in ("GET", "HEAD", "OPTIONS"):
+            await self.app(scope, receive, send)   # the server stops at Content-Length
+            return
+        # No length given (chunked): read it here, at most max_bytes, then replay it.
+        chunks, received, more = [], 0, True
+        while more:
+            message = await receive()
+            if message["type"] != "http.request":
+                await self.app(scope, receive, send)   # the client went away
+                return
+            chunks.append(message.get("body", b""))
+            received += len(chunks[-1])
+            more = message.get("more_body", False)
+            if received > self.max_bytes:
+                await self._refuse(send)
+                return
+        replay = [{"type": "http.request", "body": b"".join(chunks), "more_body": False}]
+
+        async def replayed() -> Message:
+            return replay.pop() if replay else await receive()
+
+        await self.app(scope, replayed, send)
+
+    async def _refuse(self, send: Send) -> None:
+        body = json.dumps({"detail": f"The request body is larger than the limit of "
+                                     f"{self.max_bytes} bytes"}).encode()
+        await send({"type": "http.response.start", "status": 413,
+                    "headers": [(b"content-type", b"application/json"),
+                                (b"content-length", str(len(body)).encode()),
+                                (b"connection", b"close")]})
+        await send({"type": "http.response.body", "body": body})
+
+
+def install(app: FastAPI, *, max_body_bytes: int) -> None:
+    app.add_exception_handler(RequestValidationError, _validation_error)
+    app.add_exception_handler(AccessDenied, _access_denied)
+    app.add_middleware(BodyLimit, max_bytes=max_body_bytes)
