@@ -17,8 +17,10 @@ import math
 from typing import Any
 
 from fastapi import FastAPI, HTTPException, Request
+from fastapi.exception_handlers import http_exception_handler
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import JSONResponse
+from fastapi.responses import JSONResponse, Response
+from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from backend.access import AccessDenied
@@ -32,7 +34,11 @@ def http_error(exc: SubmissionRefused | AccessDenied) -> HTTPException:
     if isinstance(exc, AccessDenied):
         headers = {"WWW-Authenticate": "Bearer"} if exc.status == 401 else None
         return HTTPException(exc.status, str(exc), headers=headers)
-    return HTTPException(_STATUS.get(type(exc), 422), str(exc))
+    status = _STATUS.get(type(exc), 422)
+    if status == 422:   # FastAPI's own shape, so clients show it by field
+        return HTTPException(422, [{"loc": ["body", "spec"], "msg": str(exc),
+                                    "type": "value_error"}])
+    return HTTPException(status, str(exc))
 
 
 _ECHO_DEPTH = 4
@@ -65,6 +71,20 @@ async def _validation_error(_request: Request, exc: RequestValidationError) -> J
                **({"ctx": plain(error["ctx"])} if error.get("ctx") else {})}
               for error in exc.errors()[:_ECHO_ITEMS]]
     return JSONResponse({"detail": errors}, status_code=422)
+
+
+async def _http_error(request: Request, exc: StarletteHTTPException) -> Response:
+    # FastAPI answers a body it cannot decode (not UTF-8, nested past Python's recursion
+    # limit) with a bare 400; make it a 422 that says why, as a JSON syntax error is.
+    if exc.status_code == 400 and exc.detail == "There was an error parsing the body":
+        cause = exc.__cause__
+        why = ("it is nested too deeply" if isinstance(cause, RecursionError)
+               else "it is not UTF-8 text" if isinstance(cause, UnicodeDecodeError)
+               else f"{type(cause).__name__}" if cause else "it cannot be parsed")
+        return JSONResponse({"detail": [{"loc": ["body"], "type": "json_invalid",
+                                         "msg": f"The body is not valid JSON: {why}"}]},
+                            status_code=422)
+    return await http_exception_handler(request, exc)
 
 
 async def _access_denied(_request: Request, exc: AccessDenied) -> JSONResponse:
@@ -123,4 +143,5 @@ class BodyLimit:
 def install(app: FastAPI, *, max_body_bytes: int) -> None:
     app.add_exception_handler(RequestValidationError, _validation_error)
     app.add_exception_handler(AccessDenied, _access_denied)
+    app.add_exception_handler(StarletteHTTPException, _http_error)
     app.add_middleware(BodyLimit, max_bytes=max_body_bytes)

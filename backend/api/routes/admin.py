@@ -46,7 +46,7 @@ def revoke_token(token_id: Annotated[str, Path(max_length=16)], session: Session
     return TokenPublic.model_validate(token, from_attributes=True)
 
 
-@router.get("/events", response_model=EventsPublic, responses={**ADMIN, 422: {"model": Message}})
+@router.get("/events", response_model=EventsPublic, responses={**ADMIN})
 def list_events(session: SessionDep, settings: SettingsDep, _caller: AdminDep,
                 limit: Annotated[int | None, Query(ge=1, le=MAX_PAGE_SIZE)] = None,
                 offset: Annotated[int, Query(ge=0, le=2**31 - 1)] = 0) -> EventsPublic:

@@ -81,7 +81,7 @@ async def submit_simulation(body: RunCreate, submissions: SubmissionsDep,
 
 # --- list and inspect --------------------------------------------------------------------
 
-@router.get("", response_model=RunsPublic, responses={**READ, 422: {"model": Message}})
+@router.get("", response_model=RunsPublic, responses={**READ})
 def list_simulations(
     session: SessionDep, settings: SettingsDep, _caller: ReadDep,
     status: RunStatus | None = None,

@@ -118,7 +118,7 @@ def _finite(value: float) -> float | None:
 
 
 @router.get("", response_model=StudiesPublic,
-            responses={401: {"model": Message}, 403: {"model": Message}, 422: {"model": Message}})
+            responses={401: {"model": Message}, 403: {"model": Message}})
 def list_studies(
     session: SessionDep, settings: SettingsDep, _caller: ReadDep,
     kind: StudyKind | None = None,
