@@ -10,12 +10,44 @@ export class ApiError extends Error {
   }
 }
 
-async function request(url, options = {}) {
+// The access token, once the server has asked for one: kept for this browser session
+// (sessionStorage: gone when the tab closes), sent with every call.
+const TOKEN_KEY = "mesocrete.token";
+
+export function accessToken() {
+  return sessionStorage.getItem(TOKEN_KEY);
+}
+
+export function forgetToken() {
+  sessionStorage.removeItem(TOKEN_KEY);
+}
+
+function askForToken(detail) {
+  const entered = window.prompt(
+    `${detail}\n\nThis server needs an access token (ask its admin, who makes one with ` +
+    "`mesocrete token create`). Paste yours:", "");
+  if (!entered || !entered.trim()) return false;
+  sessionStorage.setItem(TOKEN_KEY, entered.trim());
+  return true;
+}
+
+async function request(url, options = {}, retried = false) {
+  const headers = { Accept: "application/json", ...(options.headers || {}) };
+  const token = accessToken();
+  if (token) headers.Authorization = `Bearer ${token}`;
   let response;
   try {
-    response = await fetch(url, { headers: { Accept: "application/json" }, ...options });
+    response = await fetch(url, { ...options, headers });
   } catch (error) {
     throw new ApiError(0, `The server cannot be reached (${error.message})`, url);
+  }
+  if (response.status === 401 && !retried) {
+    const detail = await response.text().then((t) => {
+      try { return JSON.parse(t).detail; } catch { return t; }
+    });
+    forgetToken();
+    if (askForToken(detail)) return request(url, options, true);
+    throw new ApiError(401, detail, url);
   }
   const text = await response.text();
   let body = null;

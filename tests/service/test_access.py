@@ -210,3 +210,33 @@ def test_limits_per_token(private_archive, redis_url, queue_name, monkeypatch):
         assert client.get("/api/simulations", params={"status": "queued"}).json()["count"] == 3
     app.state.queue.empty()
     get_settings.cache_clear()
+
+
+def test_cli_creates_lists_and_revokes_tokens(private_archive, redis_url, queue_name, monkeypatch):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from backend.core.config import get_settings
+
+    cli = [str(Path(sys.executable).with_name("mesocrete")), "token", "--database-url",
+           private_archive]
+    created = subprocess.run([*cli, "create", "--scope", "write", "Grace Hopper"],
+                             capture_output=True, text=True, check=True)
+    secret = created.stdout.strip().splitlines()[-1]
+    token_id = secret.split("_")[1]
+    listed = subprocess.run([*cli, "list"], capture_output=True, text=True, check=True).stdout
+    assert token_id in listed and "write" in listed and "Grace Hopper" in listed
+    assert secret not in listed
+    app = _app(monkeypatch, private_archive, redis_url, queue_name)
+    with TestClient(app) as client:
+        post = lambda headers: client.post(  # noqa: E731
+            "/api/simulations", json={"spec": spec_variant(SMALL_SPEC)}, headers=headers)
+        assert post({}).status_code == 401
+        assert post(bearer(secret)).status_code == 202
+        subprocess.run([*cli, "revoke", token_id], capture_output=True, check=True)
+        assert post(bearer(secret)).status_code == 401
+        bad = subprocess.run([*cli, "create", "--scope", "root", "x"], capture_output=True)
+        assert bad.returncode == 2
+    app.state.queue.empty()
+    get_settings.cache_clear()
