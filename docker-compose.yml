@@ -8,11 +8,15 @@ x-app-environment: &app-environment
   REDIS_URL: redis://redis:6379/0
   QUEUE_NAME: mesocrete
   NUMBA_CACHE_DIR: /numba-cache
-  WRITE_TOKENS: ${WRITE_TOKENS:-}
+  # Serves every interface: reading needs a token once one exists (ANONYMOUS_READ=yes to
+  # open it). Tokens: docker compose exec backend mesocrete token create --scope admin NAME
+  BIND_HOST: 0.0.0.0
+  ANONYMOUS_READ: ${ANONYMOUS_READ:-auto}
 
 services:
   redis:
     image: redis:7
+    restart: unless-stopped
     command: ["redis-server", "--appendonly", "yes", "--maxmemory-policy", "noeviction"]
     volumes:
       - redis-data:/data
@@ -24,6 +28,7 @@ services:
 
   postgres:
     image: postgres:16
+    restart: unless-stopped
     environment:
       POSTGRES_USER: mesocrete
       POSTGRES_PASSWORD: mesocrete
@@ -38,6 +43,7 @@ services:
 
   backend:
     build: .
+    restart: unless-stopped
     # Migrations first, then the API (same commands as scripts/run.sh).
     command: ["sh", "-c", "python -m backend.migrate && exec uvicorn backend.main:app --host 0.0.0.0 --port 8000 --workers 2"]
     environment: *app-environment
@@ -59,6 +65,9 @@ services:
 
   worker:
     build: .
+    # One worker per container; the restart policy is its supervisor (`make run` has
+    # worker/supervision.py instead).
+    restart: unless-stopped
     command: ["python", "-m", "worker"]
     environment: *app-environment
     volumes:
@@ -69,6 +78,12 @@ services:
         condition: service_healthy    # the backend has applied the migrations
       redis:
         condition: service_healthy
+    healthcheck:
+      test: ["CMD", "python", "-m", "worker", "--healthcheck"]
+      interval: 15s
+      timeout: 10s
+      retries: 5
+      start_period: 120s    # compiling or loading the numba kernels
     stop_grace_period: 30s
 
 volumes:

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # `make run`: apply the archive's migrations, find or start Redis, then serve the API and
-# UI with uvicorn on http://127.0.0.1:8000 and start $WORKERS RQ workers. Ctrl-C stops all.
+# UI with uvicorn on http://127.0.0.1:8000 and start $WORKERS RQ workers under a supervisor
+# that restarts a worker that dies (with a back-off, saying so here). Ctrl-C stops all:
+# the workers' work-horses too, and a run that was running goes back to the queue.
 #
 # Environment (all optional): WORKERS (1), API_PROCESSES (uvicorn processes, 1; 2 for many concurrent clients), HOST (127.0.0.1), PORT (8000), DATABASE_URL
 # (SQLite file data/mesocrete.db), REDIS_URL (else 127.0.0.1:6379 if it answers, else a
@@ -26,6 +28,7 @@ PRIVATE_REDIS_PORT="${PRIVATE_REDIS_PORT:-6390}"
 mkdir -p "$ROOT/data"
 export DATABASE_URL="${DATABASE_URL:-sqlite:///$ROOT/data/mesocrete.db}"
 export NUMBA_CACHE_DIR="${NUMBA_CACHE_DIR:-$ROOT/data/numba-cache}"
+export BIND_HOST="$HOST"   # anonymous reading is allowed by default only on loopback
 if [ -z "${NUMBA_NUM_THREADS:-}" ] && [ "$WORKERS" -gt 0 ]; then
   cpus="$(nproc 2>/dev/null || echo 1)"
   threads=$(( cpus / WORKERS )); [ "$threads" -ge 1 ] || threads=1
@@ -37,9 +40,10 @@ pids=()
 stop_all() {
   trap - INT TERM EXIT
   echo; echo "stopping ..."
-  # RQ workers treat the first TERM as a warm shutdown (finish the job); the second as cold.
+  # The worker supervisor stops its workers (warm, then cold after 2 s: a running run is
+  # re-queued) within about 15 s; uvicorn and Redis stop at the first TERM.
   for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done
-  for _ in $(seq 1 20); do
+  for _ in $(seq 1 60); do
     alive=0; for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
     [ "$alive" = 0 ] && break; sleep 0.25
   done
@@ -83,10 +87,10 @@ fi
 echo "Archive: ${DATABASE_URL%%\?*}"
 $MIGRATE_CMD
 
-for i in $(seq 1 "$WORKERS"); do
-  $WORKER_CMD &
+if [ "$WORKERS" -gt 0 ]; then
+  $WORKER_CMD --workers "$WORKERS" &
   pids+=($!)
-done
+fi
 # The handlers are CPU-bound Python: a second process halves GET latency under load, but on
 # SQLite the processes' writers then wait in SQLite's busy handler (POST p99 1 s instead of
 # 0.3 s at 50 clients; docs/BENCHMARKS.md), so one is the default for the SQLite archive.

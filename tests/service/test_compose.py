@@ -41,6 +41,11 @@ def test_services_and_their_settings():
     assert services["backend"]["depends_on"]["postgres"]["condition"] == "service_healthy"
     worker = services["worker"]
     assert "container_name" not in worker and "ports" not in worker   # --scale worker=N
+    # Every service comes back by itself and says whether it is healthy.
+    for name, service in services.items():
+        assert service.get("restart") in ("always", "unless-stopped"), name
+        assert service["healthcheck"]["test"], name
+    assert "--healthcheck" in _command({"command": services["worker"]["healthcheck"]["test"]})
 
 
 def test_commands_match_make_run():
