@@ -276,10 +276,14 @@ def save_result(session: Session, *, run_id: str, mesh_json_gz: bytes, mesh_npz:
     an earlier attempt of the same job), the run row last. False (and nothing written) if
     the run is no longer running (canceled meanwhile, or another copy finished it)."""
     now = utc_now()
-    session.execute(delete(RunFrame).where(RunFrame.run_id == run_id))
+    # Each statement flushed in order (the result row, then the frames, then the run):
+    # whatever stops the transaction part-way (tests/service/test_faults.py kills a
+    # worker there) leaves none of it, as the transaction is never committed.
     session.execute(delete(RunResult).where(RunResult.run_id == run_id))
     session.add(RunResult(run_id=run_id, mesh_json_gz=mesh_json_gz, mesh_npz=mesh_npz,
                           curve_npz=curve_npz, n_frames=len(frames), created_at=now))
+    session.flush()
+    session.execute(delete(RunFrame).where(RunFrame.run_id == run_id))
     session.add_all(RunFrame(run_id=run_id, index=f.index, strain=f.strain,
                              stress_mpa=f.stress_mpa, is_peak=f.is_peak,
                              arrays_npz=f.arrays_npz) for f in frames)

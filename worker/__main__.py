@@ -84,6 +84,10 @@ def main(argv: list[str] | None = None) -> None:
     name = args.name or f"{socket.gethostname()}.{os.getpid()}.{uuid.uuid4().hex[:6]}"
     worker = worker_class([queue], connection=redis, serializer=JSONSerializer, name=name)
     worker.settings = settings
+    from backend.core.db import session_factory
+    from worker.spool import start_recorder
+
+    start_recorder(session_factory(settings.database_url), settings)
     log.info("worker %s on queue %r (%s), archive %s", name, queue.name,
              settings.redis_url, settings.database_url.split("@")[-1])
     worker.work(burst=args.burst, logging_level=args.log_level.upper(), with_scheduler=False)

@@ -3,7 +3,8 @@
 The job loads the spec from the archive, marks the run running, runs the solver with
 progress throttled into ``job.meta`` (``job.save_meta()``) and mirrored on the run row,
 then persists the result idempotently (``backend.crud.save_result``: arrays first, the run
-row last, one transaction, unique run id in ``run_results``). On an exception it stores a
+row last, one transaction, unique run id in ``run_results``), with bounded retries, and
+keeps it on the worker's disk if the archive does not answer (worker/spool.py). On an exception it stores a
 short human message on the run and re-raises, so RQ records the failure too.
 
 This module imports no solver code at import time: the backend's failure callback path and
@@ -23,12 +24,13 @@ from typing import Any
 from redis.exceptions import RedisError
 from rq import get_current_job
 from rq.timeouts import JobTimeoutException
-from sqlalchemy.exc import IntegrityError, SQLAlchemyError
+from sqlalchemy.exc import SQLAlchemyError
 
 from backend import crud
 from backend.core.config import get_settings
 from backend.core.db import session_factory
 from backend.models import Run, utc_now
+from worker.spool import persist
 
 log = logging.getLogger(__name__)
 
@@ -181,21 +183,13 @@ def run_simulation(run_id: str) -> dict[str, Any]:
                                  stress_mpa=float(f.stress_mpa), is_peak=bool(f.is_peak),
                                  arrays_npz=frame_to_npz(f)) for f in result.frames]
         final = {**(reporter.last or {}), "fraction": 1.0, "eta_s": 0.0, "stage": "finished"}
-        with sessions() as session:
-            try:
-                saved = crud.save_result(
-                    session, run_id=run_id, mesh_json_gz=gzip.compress(mesh_json.encode(), 6),
-                    mesh_npz=mesh_to_npz(result.mesh), curve_npz=curve_to_npz(result.curve),
-                    frames=frames, summary=summary,
-                    wall_time_s=_json_number(summary.get("wall_time_s", wall)), progress=final)
-            except IntegrityError:
-                # Another copy of this job persisted concurrently (unique run id / frame).
-                session.rollback()
-                saved = False
-            if not saved:
-                status = session.get(Run, run_id).status
-                log.info("run %s: not persisted, the run is %s", run_id, status)
-                return {"run_id": run_id, "status": status, "persisted": False}
+        outcome = persist(sessions, run_id=run_id, settings=settings, result=dict(
+            mesh_json_gz=gzip.compress(mesh_json.encode(), 6), mesh_npz=mesh_to_npz(result.mesh),
+            curve_npz=curve_to_npz(result.curve), frames=frames, summary=summary,
+            wall_time_s=_json_number(summary.get("wall_time_s", wall)), progress=final))
+        if outcome != "stored":
+            log.info("run %s: result %s", run_id, outcome)
+            return {"run_id": run_id, "status": outcome, "persisted": False}
         return {"run_id": run_id, "status": "finished", "persisted": True,
                 "n_frames": len(frames), "numba_compilations": compilations[0]}
     except Exception as exc:

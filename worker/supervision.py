@@ -99,6 +99,12 @@ class ServiceWorker(Worker):
 
     settings: Settings | None = None
 
+    def fork_work_horse(self, job, queue):
+        from worker.spool import FORK_GUARD
+
+        with FORK_GUARD:
+            super().fork_work_horse(job, queue)
+
     def main_work_horse(self, job, queue):
         die_with_parent(signal.SIGKILL)
         super().main_work_horse(job, queue)

@@ -8,14 +8,13 @@ from __future__ import annotations
 import uuid
 
 import pytest
-from fastapi import HTTPException
 from redis import Redis
 from rq import Queue
 from rq.serializers import JSONSerializer
 from sqlalchemy import select
 
 from backend import crud
-from backend.api.submissions import Submission, archive_and_enqueue
+from backend.api.submissions import QueueUnavailable, Submission, archive_and_enqueue
 from backend.core.config import Settings
 from backend.core.db import session_factory
 from backend.models import Run
@@ -64,8 +63,8 @@ def test_a_batch_answers_each_submission_in_order(sessions, queue):
     assert [o.run.id if o.run else None for o in outcomes] == [
         a.id if isinstance(a, RunSubmitted) and not a.cached else None for a in answers]
     kinds = ["cached" if isinstance(a, RunSubmitted) and a.cached else
-             "queued" if isinstance(a, RunSubmitted) else a.status_code for a in answers]
-    assert kinds == ["queued", "cached", "queued", "queued", 429, "queued"]
+             "queued" if isinstance(a, RunSubmitted) else type(a).__name__ for a in answers]
+    assert kinds == ["queued", "cached", "queued", "queued", "ActiveRunLimit", "queued"]
     assert answers[1].id == first.id and answers[1].summary == {"peak_stress_mpa": 1.0}
     queued = [a.id for a in answers if isinstance(a, RunSubmitted) and not a.cached]
     assert sorted(queue.job_ids) == sorted(queued)   # each new run on the queue, once
@@ -87,7 +86,7 @@ def test_redis_down_fails_the_new_runs_with_503(sessions, queue):
                                        submissions=[_submission(client), _submission(client)])
     answers = [o.answer for o in outcomes]
     assert all(o.run is None for o in outcomes)
-    assert all(isinstance(a, HTTPException) and a.status_code == 503 for a in answers)
+    assert all(isinstance(a, QueueUnavailable) for a in answers)
     with sessions() as session:
         rows = session.execute(select(Run.status, Run.error).where(Run.client == client)).all()
     assert len(rows) == 2
