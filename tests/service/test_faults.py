@@ -1,0 +1,209 @@
+"""Faults caused against the real processes, with nothing lost (the table in
+docs/SERVICE.md comes from these tests):
+
+- the archive unreachable when a worker finishes (PostgreSQL behind a proxy we cut):
+  bounded retries, the result kept on the worker's disk, recorded when the archive is back;
+- Redis restarted (a redis-server of our own) while runs are queued: with its append-only
+  file the runs run; without persistence they are reported failed within a bounded time;
+- four workers finishing at once, every job enqueued twice: every result stored once;
+- a worker killed while it persists: no half-written result.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+
+import pytest
+from fastapi.testclient import TestClient
+from rq import Worker
+
+from backend import crud
+from backend.core.db import session_factory
+
+from .conftest import SMALL_SPEC, service_env, spec_variant, submit
+from .processes import RedisServer, TcpProxy, alive, children, start_worker, stop, wait_for
+
+#: About three seconds of solver time in one thread: long enough to freeze mid-run.
+MEDIUM_SPEC = {"name": "medium", "geometry": {"width_mm": 40, "height_mm": 80, "cell_size_mm": 2.5},
+               "aggregates": {"enabled": False}, "loading": {"deliver": "peak"}}
+WORKER_START_S = 180      # a fresh worker compiles or loads the numba kernels first
+
+
+@pytest.fixture
+def app_on(monkeypatch, queue_name):
+    """Make the app on an archive and a Redis: app_on(database_url, redis_url, **env)."""
+    from backend.core.config import Settings, get_settings
+    from backend.main import create_app
+
+    made = []
+
+    def make(database_url: str, redis_url: str, **extra: str):
+        service_env(monkeypatch, database_url=database_url, redis_url=redis_url,
+                    queue_name=queue_name, MAX_ACTIVE_RUNS_PER_CLIENT="0", **extra)
+        app = create_app(Settings())
+        client = TestClient(app)
+        client.__enter__()
+        made.append(client)
+        return app, client
+
+    yield make
+    for client in made:
+        client.__exit__(None, None, None)
+    get_settings.cache_clear()
+
+
+def _status(client, run_id: str) -> dict:
+    return client.get(f"/api/simulations/{run_id}").json()
+
+
+def _stored_once(database_url: str, run_id: str) -> bool:
+    with session_factory(database_url)() as session:
+        run = crud.get_run(session, run_id=run_id)
+        result = crud.get_result(session, run_id=run_id)
+        return (run.status == "finished" and result is not None
+                and crud.count_results(session, run_id=run_id) == (1, result.n_frames)
+                and result.n_frames > 0)
+
+
+def _wait_for_workers(queue, n: int) -> None:
+    wait_for(lambda: Worker.count(connection=queue.connection, queue=queue) >= n,
+             WORKER_START_S, f"{n} worker(s) to register")
+
+
+def test_archive_unreachable_when_a_worker_finishes(private_postgres_url, redis_url,
+                                                    queue_name, tmp_path, app_on):
+    from backend.migrate import upgrade
+
+    upgrade(private_postgres_url)
+    proxy = TcpProxy(5432)
+    proxy.start()
+    via_proxy = private_postgres_url.replace("127.0.0.1:5432", f"127.0.0.1:{proxy.port}")
+    spool_dir = tmp_path / "spool"
+    worker = start_worker(database_url=via_proxy, redis_url=redis_url, queue_name=queue_name,
+                          log_path=tmp_path / "worker.log", SPOOL_DIR=str(spool_dir),
+                          PERSIST_ATTEMPTS="3", PERSIST_RETRY_DELAY_S="0.2",
+                          SPOOL_RETRY_INTERVAL_S="0.5")
+    app, client = app_on(private_postgres_url, redis_url)
+    try:
+        _wait_for_workers(app.state.queue, 1)
+        for _ in range(3):
+            run_id = submit(client, spec_variant(MEDIUM_SPEC))["id"]
+            wait_for(lambda: _status(client, run_id)["status"] == "running", 60,
+                     "the run to start", interval=0.02)
+            # Freeze the work-horse mid-run, cut the archive, let it finish: it cannot store.
+            horse = children(worker.pid)[0]
+            os.kill(horse, signal.SIGSTOP)
+            proxy.cut()
+            os.kill(horse, signal.SIGCONT)
+            spooled = wait_for(lambda: list(spool_dir.glob("*.zip")), 60, "the result spooled")
+            assert [p.stem for p in spooled] == [run_id]
+            seen = _status(client, run_id)
+            assert seen["status"] == "running" and not _stored_once(private_postgres_url, run_id)
+            proxy.start()                           # the archive is back
+            wait_for(lambda: _stored_once(private_postgres_url, run_id), 30,
+                     "the spooled result to be recorded")
+            assert not list(spool_dir.iterdir())
+            assert _status(client, run_id)["summary"]["peak_stress_mpa"] > 0
+        log = (tmp_path / "worker.log").read_text()
+        assert log.count("kept in") == 3 and log.count("spooled result stored") == 3, log[-3000:]
+    finally:
+        stop(worker)
+        proxy.cut()
+
+
+@pytest.mark.parametrize("appendonly", [True, False], ids=["appendonly", "no-persistence"])
+def test_redis_restarted_while_runs_are_queued(archive, tmp_path, app_on, appendonly):
+    redis = RedisServer(tmp_path / "redis", appendonly=appendonly)
+    redis.start()
+    app, client = app_on(archive, redis.url, LOST_JOB_GRACE_S="1")
+    worker = None
+    try:
+        runs = [submit(client, spec_variant(SMALL_SPEC))["id"] for _ in range(3)]
+        redis.restart()
+        assert all(_status(client, r)["status"] == "queued" for r in runs)
+        if appendonly:
+            worker = start_worker(database_url=archive, redis_url=redis.url,
+                                  queue_name=app.state.queue.name, args=("--burst",),
+                                  log_path=tmp_path / "worker.log")
+            wait_for(lambda: all(_status(client, r)["status"] == "finished" for r in runs),
+                     WORKER_START_S, "the queued runs to run")
+            assert all(_stored_once(archive, r) for r in runs)
+        else:
+            # The jobs went with Redis's memory: each run is reported failed, saying so.
+            answers = wait_for(lambda: [a for r in runs if (a := _status(client, r))["status"]
+                                        == "failed"] if all(_status(client, r)["status"]
+                                        == "failed" for r in runs) else None,
+                               30, "the lost runs to be reported failed", interval=0.5)
+            assert all("no longer in the queue" in a["error"] for a in answers)
+    finally:
+        if worker is not None:
+            stop(worker)
+        redis.stop()
+
+
+def test_four_workers_finishing_at_once_store_each_result_once(archive, redis_url, tmp_path,
+                                                               app_on):
+    from rq.job import Job
+    from rq.serializers import JSONSerializer
+
+    app, client = app_on(archive, redis_url)
+    queue = app.state.queue
+    runs = [submit(client, spec_variant(SMALL_SPEC))["id"] for _ in range(8)]
+    for run_id in runs:   # every job twice on the queue: two workers may run one run at once
+        queue.enqueue_job(Job.fetch(run_id, connection=queue.connection,
+                                    serializer=JSONSerializer))
+    assert queue.count == 16
+    workers = [start_worker(database_url=archive, redis_url=redis_url, queue_name=queue.name,
+                            args=("--burst",), log_path=tmp_path / f"worker-{i}.log")
+               for i in range(4)]
+    try:
+        for worker in workers:
+            worker.wait(WORKER_START_S)
+        assert all(w.returncode == 0 for w in workers)
+        assert all(_stored_once(archive, r) for r in runs)
+        assert all(_status(client, r)["status"] == "finished" for r in runs)
+    finally:
+        for worker in workers:
+            stop(worker)
+
+
+def test_worker_killed_while_persisting_leaves_no_partial_result(private_postgres_url,
+                                                                 redis_url, queue_name,
+                                                                 tmp_path, app_on):
+    import psycopg
+
+    from backend.migrate import upgrade
+
+    upgrade(private_postgres_url)
+    plain_url = private_postgres_url.replace("postgresql+psycopg://", "postgresql://")
+    worker = start_worker(database_url=private_postgres_url, redis_url=redis_url,
+                          queue_name=queue_name, log_path=tmp_path / "worker.log")
+    app, client = app_on(private_postgres_url, redis_url)
+    try:
+        _wait_for_workers(app.state.queue, 1)
+        for _ in range(2):
+            with psycopg.connect(plain_url) as locker, psycopg.connect(plain_url) as watcher:
+                # The result row is written, the frames wait on this lock: kill it there.
+                locker.execute("LOCK TABLE run_frames IN ACCESS EXCLUSIVE MODE")
+                run_id = submit(client, spec_variant(SMALL_SPEC))["id"]
+                watcher.autocommit = True
+                wait_for(lambda: watcher.execute(
+                    "SELECT count(*) FROM pg_stat_activity WHERE datname = current_database() "
+                    "AND wait_event_type = 'Lock' AND query LIKE 'DELETE FROM run_frames%'"
+                ).fetchone()[0] == 1, 60, "the worker to block while persisting")
+                assert watcher.execute("SELECT count(*) FROM run_results").fetchone()[0] == 0
+                horse = children(worker.pid)[0]
+                os.kill(horse, signal.SIGKILL)
+                wait_for(lambda: not alive(horse), 10, "the work-horse to die")
+                locker.rollback()
+                seen = wait_for(lambda: (a := _status(client, run_id))["status"] == "failed"
+                                and a, 30, "the run to be reported failed")
+                assert "terminated" in seen["error"] or "died" in seen["error"], seen["error"]
+                counts = [watcher.execute(f"SELECT count(*) FROM {table} WHERE run_id = %s",
+                                          (run_id,)).fetchone()[0]
+                          for table in ("run_results", "run_frames")]
+                assert counts == [0, 0]
+        assert alive(worker.pid)                     # the worker itself carries on
+    finally:
+        stop(worker)
