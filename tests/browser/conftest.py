@@ -29,7 +29,9 @@ ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
                  "--disable-component-update", "--disable-sync"]
-REDIS_URL = os.environ.get("BROWSER_TEST_REDIS_URL", "redis://127.0.0.1:6379/14")
+# TEST_REDIS_URL (as the service tests) puts every test's Redis use on one database.
+REDIS_URL = (os.environ.get("BROWSER_TEST_REDIS_URL") or os.environ.get("TEST_REDIS_URL")
+             or "redis://127.0.0.1:6379/14")
 SCREENSHOT_DIR = Path(os.environ.get("SCREENSHOT_DIR", ROOT / "build" / "screenshots"))
 N_WORKERS = 2
 

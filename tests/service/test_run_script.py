@@ -22,8 +22,8 @@ ROOT = Path(__file__).resolve().parents[2]
 REDIS_URL = os.environ.get("TEST_REDIS_URL", "redis://127.0.0.1:6379/13")
 TINY = {"geometry": {"width_mm": 16, "height_mm": 32, "cell_size_mm": 2.5},
         "aggregates": {"enabled": False}, "loading": {"deliver": "peak", "n_frames": 3}}
-#: Runs for minutes: it is still running when its worker is killed, and at Ctrl-C.
-LONG = {"geometry": {"width_mm": 25, "height_mm": 50, "cell_size_mm": 2.5},
+#: Runs for a minute or more: still running when its worker is killed, and at Ctrl-C.
+LONG = {"geometry": {"width_mm": 60, "height_mm": 120, "cell_size_mm": 2},
         "aggregates": {"enabled": False}, "loading": {"deliver": "full"}}
 
 
