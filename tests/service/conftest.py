@@ -203,3 +203,14 @@ def submit(client, spec: dict, **fields) -> dict:
     response = client.post("/api/simulations", json={"spec": spec, **fields})
     assert response.status_code in (200, 202), response.text
     return response.json()
+
+
+def retire_runs(database_url: str, run_ids) -> None:
+    """Cancel runs a test left queued (no worker runs them) on a shared archive, so they
+    do not count against the next tests' active-run limit."""
+    from backend import crud
+    from backend.core.db import session_factory
+
+    with session_factory(database_url)() as session:
+        for run_id in run_ids:
+            crud.mark_canceled(session, run_id=run_id, detail="left queued by a test")

@@ -17,10 +17,11 @@ from pydantic import ValidationError
 from mesocrete.presets import preset
 from mesocrete.spec import SpecimenSpec
 
-from .conftest import SMALL_SPEC, service_env
+from .conftest import SMALL_SPEC, retire_runs, service_env
 
 BASE = preset("C2").model_dump(mode="json")
 COUNTS = {"direct": 0}
+ACCEPTED: list[str] = []       # runs the API queued (retired after each test)
 
 
 @pytest.fixture
@@ -34,6 +35,8 @@ def api(archive, redis_url, queue_name, monkeypatch):
     with TestClient(app) as client:
         yield client
     app.state.queue.empty()
+    retire_runs(archive, ACCEPTED)
+    ACCEPTED.clear()
     get_settings.cache_clear()
 
 
@@ -161,6 +164,8 @@ def test_api_answers_mutated_specs_with_4xx_or_success(api):
     def check(spec):
         answer = _post(api, json.dumps({"spec": spec}, allow_nan=True))
         statuses[answer.status_code] = statuses.get(answer.status_code, 0) + 1
+        if answer.status_code == 202:
+            ACCEPTED.append(answer.json()["id"])
         if answer.status_code not in (200, 202):
             _assert_names_the_field(answer)
 

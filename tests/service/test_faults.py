@@ -21,7 +21,7 @@ from rq import Worker
 from backend import crud
 from backend.core.db import session_factory
 
-from .conftest import SMALL_SPEC, service_env, spec_variant, submit
+from .conftest import SMALL_SPEC, retire_runs, service_env, spec_variant, submit
 from .processes import RedisServer, TcpProxy, alive, children, start_worker, stop, wait_for
 
 #: About three seconds of solver time in one thread: long enough to freeze mid-run.
@@ -207,3 +207,23 @@ def test_worker_killed_while_persisting_leaves_no_partial_result(private_postgre
         assert alive(worker.pid)                     # the worker itself carries on
     finally:
         stop(worker)
+
+
+def test_redis_stopped_answers_503_and_archived_runs_stay_readable(archive, tmp_path, app_on):
+    redis = RedisServer(tmp_path / "redis", appendonly=True)
+    redis.start()
+    app, client = app_on(archive, redis.url)
+    queued: list[str] = []
+    try:
+        queued.append(submit(client, spec_variant(SMALL_SPEC))["id"])
+        redis.stop()
+        refused = client.post("/api/simulations", json={"spec": spec_variant(SMALL_SPEC)})
+        assert refused.status_code == 503 and "Redis" in refused.json()["detail"]
+        assert client.get("/api/health").status_code == 503
+        assert client.get(f"/api/simulations/{queued[0]}").status_code == 200
+        assert client.get("/api/simulations", params={"limit": 1}).status_code == 200
+        redis.start()
+        queued.append(submit(client, spec_variant(SMALL_SPEC))["id"])   # accepted again
+    finally:
+        redis.stop()
+        retire_runs(archive, queued)

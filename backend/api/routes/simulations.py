@@ -10,6 +10,7 @@ from typing import Annotated, Any, Literal
 
 import numpy as np
 from fastapi import APIRouter, HTTPException, Path, Query, Request, Response
+from fastapi.exceptions import RequestValidationError
 from redis.exceptions import RedisError
 
 from backend import crud
@@ -49,10 +50,17 @@ def _result_or_409(session, run: Run) -> RunResult:
     return result
 
 
-def _utc(value: datetime | None) -> datetime | None:
-    if value is None or value.tzinfo is not None:
-        return value
-    return value.replace(tzinfo=timezone.utc)
+def _utc(value: datetime | None, field: str) -> datetime | None:
+    """`value` in UTC (UTC if it has no zone); a 422 if that is outside the years 1-9999
+    (0001-01-01T00:00+01:00 is, and made a 500 when bound)."""
+    if value is None:
+        return None
+    try:
+        return (value if value.tzinfo else value.replace(tzinfo=timezone.utc)).astimezone(timezone.utc)
+    except OverflowError:
+        raise RequestValidationError([{"loc": ("query", field), "type": "value_error",
+                                       "input": value.isoformat(),
+                                       "msg": "the date is out of range in UTC"}]) from None
 
 
 # --- submit ------------------------------------------------------------------------------
@@ -96,8 +104,8 @@ def list_simulations(
     """Archived runs, newest first, with filters and paging (`count` = all matches)."""
     limit = page_limit(limit, settings)
     filters = crud.RunFilters(status=status, preset=preset, tags=tuple(tag), q=q,
-                              created_after=_utc(created_after),
-                              created_before=_utc(created_before))
+                              created_after=_utc(created_after, "created_after"),
+                              created_before=_utc(created_before, "created_before"))
     runs, count = crud.list_runs(session, filters=filters, limit=limit, offset=offset)
     return RunsPublic(data=[RunBrief(**brief_fields(r, None)) for r in runs], count=count,
                       limit=limit, offset=offset)
