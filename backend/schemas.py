@@ -6,7 +6,8 @@ import re
 from datetime import datetime
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import (AfterValidator, BaseModel, ConfigDict, Field, ValidationError,
+                      field_validator)
 from pydantic_core import PydanticCustomError
 
 from mesocrete.spec import SpecimenSpec
@@ -14,6 +15,26 @@ from mesocrete.spec import SpecimenSpec
 #: Most runs one study may have (a larger plan is a 422 before anything is queued).
 MAX_STUDY_RUNS = 40
 StudyKind = Literal["convergence", "seeds", "sweep"]
+def _no_nul(text: str | None) -> str | None:
+    # PostgreSQL text cannot hold NUL: refused here, at the edge, not by the archive (where
+    # it failed the whole batch of submissions it arrived in).
+    if text is not None and "\x00" in text:
+        raise ValueError("must not contain NUL characters")
+    return text
+
+
+#: Free text that is stored in the archive.
+Text = Annotated[str, AfterValidator(_no_nul)]
+
+
+def _spec_without_nul(spec: SpecimenSpec) -> SpecimenSpec:
+    _no_nul(spec.name)
+    return spec
+
+
+#: A SpecimenSpec as a request carries it (its free-text name checked as all stored text).
+SpecField = Annotated[SpecimenSpec, AfterValidator(_spec_without_nul)]
+
 RunStatus = Literal["queued", "running", "finished", "failed", "canceled"]
 TAG_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9._:\-/ ]{0,63}$"
 _TAG_RE = re.compile(TAG_PATTERN)
@@ -24,8 +45,8 @@ class RunCreate(BaseModel):
 
     model_config = ConfigDict(extra="forbid")
 
-    spec: SpecimenSpec = Field(description="The specimen (see GET /api/presets/{name} for examples).")
-    name: str | None = Field(None, max_length=200, description="Run label (default: spec.name).")
+    spec: SpecField = Field(description="The specimen (see GET /api/presets/{name} for examples).")
+    name: Text | None = Field(None, max_length=200, description="Run label (default: spec.name).")
     tags: list[str] = Field(
         default_factory=list, max_length=20,
         description="Up to 20 tags, each 1–64 characters: letters, digits, . _ : - / space.")
@@ -191,8 +212,8 @@ class StudyCreate(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     kind: StudyKind
-    spec: SpecimenSpec = Field(description="The base specimen of the study.")
-    name: str | None = Field(None, max_length=120, description="Study label.")
+    spec: SpecField = Field(description="The base specimen of the study.")
+    name: Text | None = Field(None, max_length=120, description="Study label.")
     quick: bool = Field(True, description="convergence: three levels per factor.")
     seeds: list[Annotated[int, Field(ge=0, lt=2**32)]] = Field(
         default_factory=lambda: [0, 1, 2, 3, 4], max_length=MAX_STUDY_RUNS,
@@ -269,7 +290,7 @@ Scope = Literal["read", "write", "admin"]
 class TokenCreate(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
-    name: str = Field(min_length=1, max_length=120, description="Whose token (a person).")
+    name: Text = Field(min_length=1, max_length=120, description="Whose token (a person).")
     scope: Scope = Field(description="read < write (submit, cancel own runs) < admin "
                                      "(tokens, deletion).")
 

@@ -7,7 +7,8 @@
   Here the echo is made plain JSON: non-finite numbers as strings, long or deep inputs
   cut short.
 - Bodies over Settings.max_body_bytes are refused (413) before they are read: from the
-  Content-Length when given, else by counting the chunks as they arrive.
+  Content-Length when given, else by counting the chunks as they arrive. A NUL in the
+  path or query is refused (422) there too.
 """
 
 from __future__ import annotations
@@ -103,6 +104,12 @@ class BodyLimit:
         if scope["type"] != "http":
             await self.app(scope, receive, send)
             return
+        if "\x00" in scope["path"] or b"%00" in scope["query_string"]:
+            # PostgreSQL text cannot hold NUL; no path or query parameter needs one.
+            await self._send(send, 422, {"detail": [{
+                "loc": ["query" if b"%00" in scope["query_string"] else "path"],
+                "msg": "must not contain NUL characters", "type": "value_error"}]})
+            return
         length = dict(scope["headers"]).get(b"content-length")
         if length is not None and (not length.isdigit() or int(length) > self.max_bytes):
             await self._refuse(send)
@@ -131,9 +138,13 @@ class BodyLimit:
         await self.app(scope, replayed, send)
 
     async def _refuse(self, send: Send) -> None:
-        body = json.dumps({"detail": f"The request body is larger than the limit of "
-                                     f"{self.max_bytes} bytes"}).encode()
-        await send({"type": "http.response.start", "status": 413,
+        await self._send(send, 413, {"detail": f"The request body is larger than the limit "
+                                               f"of {self.max_bytes} bytes"})
+
+    @staticmethod
+    async def _send(send: Send, status: int, content: dict) -> None:
+        body = json.dumps(content).encode()
+        await send({"type": "http.response.start", "status": status,
                     "headers": [(b"content-type", b"application/json"),
                                 (b"content-length", str(len(body)).encode()),
                                 (b"connection", b"close")]})

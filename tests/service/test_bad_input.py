@@ -67,10 +67,18 @@ def _post(client, text: str):
     '{"spec": {"geometry": [1, 2, 3]}, "tags": [[["x"]]]}',
     '{"spec": "C2"}', '{"spec": null}', '[]', '"text"', '1e999', 'nul', '',
     '{"spec": {}, "tags": ["ok", {"no": 1}]}',
+    '{"spec": ' + json.dumps({**SMALL_SPEC, "name": "a\u0000b"}) + ', "name": "n\u0000"}',
     '\udcff'.encode('utf-8', 'surrogateescape').decode('latin-1'),
 ], ids=lambda text: text[:30])
 def test_battery_of_bad_bodies(api, text):
     _assert_names_the_field(_post(api, text))
+
+
+@pytest.mark.parametrize("url", ["/api/simulations?q=a%00b", "/api/simulations?preset=%00",
+                                 "/api/simulations/x%00y", "/api/studies/%00"])
+def test_nul_in_path_or_query_is_a_422(api, url):
+    answer = api.get(url)
+    assert answer.status_code == 422 and "NUL" in answer.json()["detail"][0]["msg"]
 
 
 def test_oversized_bodies_are_refused_unread(api):
