@@ -65,6 +65,10 @@ def test_scope_matrix(guarded):
         return client.post("/api/simulations", json={"spec": spec_variant(SMALL_SPEC)},
                            headers=write).json()["id"]
 
+    def own_study():
+        return client.post("/api/studies", headers=write, json={
+            "kind": "seeds", "spec": spec_variant(SMALL_SPEC), "seeds": [3]}).json()["id"]
+
     def ended_run():
         run = own_queued_run()
         assert client.post(f"/api/simulations/{run}/cancel", headers=admin).status_code == 200
@@ -93,6 +97,7 @@ def test_scope_matrix(guarded):
         ("POST", lambda: f"/api/simulations/{own_queued_run()}/cancel", None, "write", {200}),
         ("POST", "/api/studies", lambda: {"kind": "seeds", "spec": spec_variant(SMALL_SPEC),
                                           "seeds": [0]}, "write", {202}),
+        ("POST", lambda: f"/api/studies/{own_study()}/cancel", None, "write", {200}),
         ("GET", "/api/tokens", None, "admin", {200}),
         ("POST", "/api/tokens", lambda: {"name": "new person", "scope": "write"}, "admin", {201}),
         ("DELETE", lambda: f"/api/tokens/{spare_token()}", None, "admin", {200}),
@@ -110,6 +115,7 @@ def test_scope_matrix(guarded):
         ("GET", "/api/simulations/{run_id}/export"), ("GET", "/api/studies"),
         ("GET", "/api/studies/{study_id}"), ("POST", "/api/simulations"),
         ("POST", "/api/simulations/{run_id}/cancel"), ("POST", "/api/studies"),
+        ("POST", "/api/studies/{study_id}/cancel"),
         ("GET", "/api/tokens"), ("POST", "/api/tokens"), ("DELETE", "/api/tokens/{token_id}"),
         ("GET", "/api/events"), ("DELETE", "/api/simulations/{run_id}")]}
     assert operations == covered, "an endpoint is missing from the scope matrix"
@@ -127,7 +133,7 @@ def test_scope_matrix(guarded):
         assert answer.status_code in expected, (method, target, caller, answer.text)
         if answer.status_code == 401:
             assert answer.headers["www-authenticate"] == "Bearer"
-    assert len(matrix) == len(endpoints) * len(CALLERS) == 80
+    assert len(matrix) == len(endpoints) * len(CALLERS) == 84
 
 
 def test_ownership_revocation_and_hashes_only(guarded):
@@ -140,6 +146,12 @@ def test_ownership_revocation_and_hashes_only(guarded):
     # A write token cancels only its own runs; an admin any.
     assert client.post(f"{run['url']}/cancel", headers=bob).status_code == 403
     assert client.post(f"{run['url']}/cancel", headers=ada).json()["status"] == "canceled"
+    # Studies likewise: a write token cancels its own; its runs are canceled with it.
+    study = client.post("/api/studies", headers=ada, json={
+        "kind": "seeds", "spec": spec_variant(SMALL_SPEC), "seeds": [1, 2]}).json()
+    assert client.post(f"{study['url']}/cancel", headers=bob).status_code == 403
+    canceled = client.post(f"{study['url']}/cancel", headers=ada).json()
+    assert [r["status"] for r in canceled["runs"]] == ["canceled", "canceled"]
     # Archived runs are immutable except for an admin's deletion, which is recorded.
     assert client.delete(run["url"], headers=ada).status_code == 403
     assert client.delete(run["url"], headers=admin).status_code == 204

@@ -120,6 +120,22 @@ async def get_simulation(run_id: str, request: Request, _caller: ReadDep) -> Res
     return Response(body, media_type="application/json")
 
 
+def cancel_run(session, *, run: Run, queue, settings, actor: str, views) -> None:
+    """Cancel an active run: its job dropped (queued) or stopped (running), the row
+    canceled, saying by whom. A run that has ended meanwhile is left as it is. One rule for
+    cancelling a run and a study."""
+    reconcile(session, run=run, queue=queue, settings=settings)
+    if run.status not in ("queued", "running"):
+        return
+    try:
+        action = cancel_job(queue, run_id=run.id)
+    except RedisError:
+        raise HTTPException(503, "The job queue (Redis) is unreachable; try again later")
+    crud.mark_canceled(session, run_id=run.id, detail=f"canceled by {actor} (job {action})")
+    views.forget(run.id)
+    session.refresh(run)
+
+
 @router.post("/{run_id}/cancel", response_model=RunPublic,
              responses={**NOT_FOUND, **WRITE,
                         409: {"model": Message, "description": "The run already ended"}})
@@ -131,18 +147,11 @@ def cancel_simulation(run_id: str, session: SessionDep, queue: QueueDep,
     run = _run_or_404(session, run_id)
     if caller.scope == "write" and not caller.owns(run.client):
         raise HTTPException(403, "A write token may cancel only the runs it submitted")
-    reconcile(session, run=run, queue=queue, settings=settings)
-    if run.status == "canceled":
-        return run_public(run)
-    if run.status not in ("queued", "running"):
+    if run.status in ("queued", "running"):
+        cancel_run(session, run=run, queue=queue, settings=settings, actor=caller.client,
+                   views=request.app.state.run_views)
+    if run.status not in ("canceled", "queued", "running"):
         raise HTTPException(409, f"Run already {run.status}")
-    try:
-        action = cancel_job(queue, run_id=run.id)
-    except RedisError:
-        raise HTTPException(503, "The job queue (Redis) is unreachable; try again later")
-    crud.mark_canceled(session, run_id=run.id, detail=f"canceled by {caller.client} (job {action})")
-    request.app.state.run_views.forget(run.id)
-    session.refresh(run)
     return run_public(run)
 
 

@@ -22,7 +22,7 @@ import uuid
 from typing import Annotated
 
 import numpy as np
-from fastapi import APIRouter, HTTPException, Path, Query, status
+from fastapi import APIRouter, HTTPException, Path, Query, Request, status
 from pydantic import ValidationError
 
 from backend import crud
@@ -30,6 +30,7 @@ from backend.api.deps import (MAX_PAGE_SIZE, QueueDep, ReadDep, SessionDep, Sett
                               page_limit)
 from backend.api.errors import http_error
 from backend.api.presenters import run_url, study_url
+from backend.api.routes.simulations import cancel_run
 from backend.api.submissions import Submission, SubmissionRefused, archive_and_enqueue
 from backend.schemas import (MAX_STUDY_RUNS, Message, StudiesPublic, StudyBrief, StudyCreate,
                              StudyKind, StudyPoint, StudyPublic, StudyRun, StudySubmitted)
@@ -163,6 +164,29 @@ def get_study(study_id: Annotated[str, Path(max_length=64)], session: SessionDep
     return StudyPublic(id=study.id, kind=study.kind, name=study.name, count=len(members),
                        finished=sum(m.status == "finished" for m in members), runs=members,
                        statistics=statistics)
+
+
+@router.post("/{study_id}/cancel", response_model=StudyPublic,
+             responses={404: {"model": Message, "description": "Study not found"},
+                        401: {"model": Message}, 403: {"model": Message},
+                        503: {"model": Message}})
+def cancel_study(study_id: Annotated[str, Path(max_length=64)], session: SessionDep,
+                 queue: QueueDep, settings: SettingsDep, caller: WriteDep,
+                 request: Request) -> StudyPublic:
+    """Cancel the study's queued and running runs that it submitted (runs it shares with
+    other studies from the archive are finished, or someone else's). A `write` token
+    cancels its own studies; an `admin` token any."""
+    study = crud.get_study(session, study_id=study_id)
+    if study is None:
+        raise HTTPException(404, "Study not found")
+    if caller.scope == "write" and not caller.owns(study.client):
+        raise HTTPException(403, "A write token may cancel only the studies it submitted")
+    runs = crud.get_runs(session, run_ids=[point["run_id"] for point in study.points])
+    for run in runs.values():
+        if run.client == study.client and run.status in ("queued", "running"):
+            cancel_run(session, run=run, queue=queue, settings=settings, actor=caller.client,
+                       views=request.app.state.run_views)
+    return get_study(study_id, session, caller)
 
 
 def _seed_statistics(members: list[StudyRun]) -> dict[str, dict] | None:
