@@ -119,16 +119,22 @@ def test_redis_restarted_while_runs_are_queued(archive, tmp_path, app_on, append
     app, client = app_on(archive, redis.url, LOST_JOB_GRACE_S="1")
     worker = None
     try:
+        if appendonly:
+            # A supervised worker (as `make run` has it) busy with one run, three queued.
+            worker = start_worker(database_url=archive, redis_url=redis.url,
+                                  queue_name=app.state.queue.name, args=("--workers", "1"),
+                                  log_path=tmp_path / "worker.log")
+            _wait_for_workers(app.state.queue, 1)
+            busy = submit(client, spec_variant(MEDIUM_SPEC))["id"]
+            wait_for(lambda: _status(client, busy)["status"] == "running", 60, "a busy worker")
         runs = [submit(client, spec_variant(SMALL_SPEC))["id"] for _ in range(3)]
         redis.restart()
         assert all(_status(client, r)["status"] == "queued" for r in runs)
         if appendonly:
-            worker = start_worker(database_url=archive, redis_url=redis.url,
-                                  queue_name=app.state.queue.name, args=("--burst",),
-                                  log_path=tmp_path / "worker.log")
-            wait_for(lambda: all(_status(client, r)["status"] == "finished" for r in runs),
-                     WORKER_START_S, "the queued runs to run")
-            assert all(_stored_once(archive, r) for r in runs)
+            ended = wait_for(lambda: all(_status(client, r)["status"] in ("finished", "failed")
+                                         for r in [busy, *runs]), WORKER_START_S,
+                             "every run to end")
+            assert ended and all(_stored_once(archive, r) for r in [busy, *runs])
         else:
             # The jobs went with Redis's memory: each run is reported failed, saying so.
             answers = wait_for(lambda: [a for r in runs if (a := _status(client, r))["status"]
@@ -138,7 +144,7 @@ def test_redis_restarted_while_runs_are_queued(archive, tmp_path, app_on, append
             assert all("no longer in the queue" in a["error"] for a in answers)
     finally:
         if worker is not None:
-            stop(worker)
+            stop(worker, timeout=30)
         redis.stop()
 
 
