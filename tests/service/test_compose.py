@@ -80,3 +80,13 @@ def test_environment_matches_settings_and_run_sh():
         assert f"export {key}=" in run_sh
     volumes = _compose()["volumes"]
     assert {"data", "numba-cache"} <= set(volumes)
+
+
+def test_make_runs_private_redis_keeps_its_data():
+    """The private redis-server of `make run` writes an append-only file under data/redis,
+    so queued runs survive its restart (tests/service/test_faults.py restarts one started
+    with the same options)."""
+    run_sh = _run_sh()
+    line = run_sh[run_sh.index("redis-server --bind"):].split("&\n", 1)[0]
+    assert "--appendonly yes" in line and '--dir "$ROOT/data/redis"' in line
+    assert "--maxmemory-policy noeviction" in line
