@@ -142,6 +142,7 @@ def test_redis_restarted_while_runs_are_queued(archive, tmp_path, app_on, append
                                         == "failed" for r in runs) else None,
                                30, "the lost runs to be reported failed", interval=0.5)
             assert all("no longer in the queue" in a["error"] for a in answers)
+            print(f"Redis restarted without persistence, the user saw: {answers[0]['error']!r}")
     finally:
         if worker is not None:
             stop(worker, timeout=30)
@@ -151,6 +152,7 @@ def test_redis_restarted_while_runs_are_queued(archive, tmp_path, app_on, append
 def test_four_workers_finishing_at_once_store_each_result_once(archive, redis_url, tmp_path,
                                                                app_on):
     from rq.job import Job
+    from rq.registry import StartedJobRegistry
     from rq.serializers import JSONSerializer
 
     app, client = app_on(archive, redis_url)
@@ -161,17 +163,22 @@ def test_four_workers_finishing_at_once_store_each_result_once(archive, redis_ur
                                     serializer=JSONSerializer))
     assert queue.count == 16
     workers = [start_worker(database_url=archive, redis_url=redis_url, queue_name=queue.name,
-                            args=("--burst",), log_path=tmp_path / f"worker-{i}.log")
-               for i in range(4)]
+                            log_path=tmp_path / f"worker-{i}.log") for i in range(4)]
     try:
-        for worker in workers:
-            worker.wait(WORKER_START_S)
-        assert all(w.returncode == 0 for w in workers)
-        assert all(_stored_once(archive, r) for r in runs)
+        _wait_for_workers(queue, 4)
+        started = StartedJobRegistry(queue.name, connection=queue.connection,
+                                     serializer=JSONSerializer)
+        wait_for(lambda: queue.count == 0 and started.count == 0, WORKER_START_S,
+                 "every copy of every job to end")
+        assert all(_stored_once(archive, r) for r in runs)       # late copies added nothing
         assert all(_status(client, r)["status"] == "finished" for r in runs)
+        logs = [(tmp_path / f"worker-{i}.log").read_text() for i in range(4)]
+        assert sum(bool(log.count("Job OK")) for log in logs) >= 2   # on several workers
     finally:
         for worker in workers:
-            stop(worker)
+            # Idle by now. (A warm stop would wait up to a minute in RQ's unsubscribe.)
+            worker.kill()
+            worker.wait()
 
 
 def test_worker_killed_while_persisting_leaves_no_partial_result(private_postgres_url,
@@ -206,6 +213,7 @@ def test_worker_killed_while_persisting_leaves_no_partial_result(private_postgre
                 seen = wait_for(lambda: (a := _status(client, run_id))["status"] == "failed"
                                 and a, 30, "the run to be reported failed")
                 assert "terminated" in seen["error"] or "died" in seen["error"], seen["error"]
+                print(f"killed while persisting, the user saw: failed, {seen['error']!r}")
                 counts = [watcher.execute(f"SELECT count(*) FROM {table} WHERE run_id = %s",
                                           (run_id,)).fetchone()[0]
                           for table in ("run_results", "run_frames")]
