@@ -44,14 +44,28 @@ log = logging.getLogger("worker")
 _PR_SET_PDEATHSIG = 1
 
 
+def _find_prctl():
+    # Looked up once, at import, in the parent: dlopen in a child forked from a threaded
+    # process (the worker has RQ's and TBB's threads) can deadlock on the loader's lock.
+    try:
+        prctl = ctypes.CDLL(None, use_errno=True).prctl
+    except (OSError, AttributeError):  # pragma: no cover - not Linux
+        return None
+    prctl.argtypes = [ctypes.c_int, ctypes.c_ulong, ctypes.c_ulong, ctypes.c_ulong,
+                      ctypes.c_ulong]
+    prctl.restype = ctypes.c_int
+    return prctl
+
+
+_PRCTL = _find_prctl()
+
+
 def die_with_parent(sig: int = signal.SIGKILL) -> None:
     """Ask the kernel to send `sig` to this process when its parent dies (Linux)."""
     parent = os.getppid()
-    try:
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(_PR_SET_PDEATHSIG, int(sig), 0, 0, 0)
-    except (OSError, AttributeError):  # pragma: no cover - not Linux
+    if _PRCTL is None:  # pragma: no cover - not Linux
         return
+    _PRCTL(_PR_SET_PDEATHSIG, int(sig), 0, 0, 0)
     if os.getppid() != parent:          # the parent died before the request took effect
         os.kill(os.getpid(), sig)
 
