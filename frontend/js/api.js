@@ -31,8 +31,9 @@ function askForToken(detail) {
   return true;
 }
 
-async function request(url, options = {}, retried = false) {
-  const headers = { Accept: "application/json", ...(options.headers || {}) };
+// fetch with the token; on a 401, ask for a token once and try again.
+async function send(url, options = {}, retried = false) {
+  const headers = { ...(options.headers || {}) };
   const token = accessToken();
   if (token) headers.Authorization = `Bearer ${token}`;
   let response;
@@ -42,23 +43,39 @@ async function request(url, options = {}, retried = false) {
     throw new ApiError(0, `The server cannot be reached (${error.message})`, url);
   }
   if (response.status === 401 && !retried) {
-    const detail = await response.text().then((t) => {
-      try { return JSON.parse(t).detail; } catch { return t; }
-    });
-    forgetToken();
-    if (askForToken(detail)) return request(url, options, true);
-    throw new ApiError(401, detail, url);
-  }
-  const text = await response.text();
-  let body = null;
-  if (text) {
-    try { body = JSON.parse(text); } catch { body = text; }
-  }
-  if (!response.ok) {
+    const body = parse(await response.clone().text());
     const detail = body && typeof body === "object" && "detail" in body ? body.detail : body;
-    throw new ApiError(response.status, detail || response.statusText, url);
+    forgetToken();
+    if (askForToken(detail || "The server needs an access token.")) {
+      return send(url, options, true);
+    }
   }
-  return body;
+  return response;
+}
+
+function parse(text) {
+  if (!text) return null;
+  try { return JSON.parse(text); } catch { return text; }
+}
+
+async function failure(response, url) {
+  const body = parse(await response.text());
+  const detail = body && typeof body === "object" && "detail" in body ? body.detail : body;
+  return new ApiError(response.status, detail || response.statusText, url);
+}
+
+async function request(url, options = {}) {
+  const response = await send(url, {
+    ...options, headers: { Accept: "application/json", ...(options.headers || {}) } });
+  if (!response.ok) throw await failure(response, url);
+  return parse(await response.text());
+}
+
+// A binary array route (little-endian float32) as a Float32Array.
+async function float32(url) {
+  const response = await send(url, { headers: { Accept: "application/octet-stream" } });
+  if (!response.ok) throw await failure(response, url);
+  return new Float32Array(await response.arrayBuffer());
 }
 
 function query(params) {
@@ -92,7 +109,8 @@ export const api = {
   mesh: (id) => request(`/api/simulations/${encodeURIComponent(id)}/mesh`),
   curve: (id) => request(`/api/simulations/${encodeURIComponent(id)}/curve`),
   frames: (id) => request(`/api/simulations/${encodeURIComponent(id)}/frames`),
-  frame: (id, index) => request(`/api/simulations/${encodeURIComponent(id)}/frames/${index}`),
+  // name: "crack_width" (n_facets, mm) or "displacement" (3·n_cells: u, v in mm, θ in rad)
+  frameArray: (id, index, name) => float32(`/api/simulations/${encodeURIComponent(id)}/frames/${index}/${name}`),
   submitStudy: (body) => postJson("/api/studies", body),
   studies: (params = {}) => request(`/api/studies${query(params)}`),
   study: (id) => request(`/api/studies/${encodeURIComponent(id)}`),

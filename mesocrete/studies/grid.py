@@ -14,6 +14,10 @@ fits any specimen):
 
 `quick` keeps three levels per factor (coarser, spec, finer).
 
+The other solution method (solver.method) is run too, at the spec's own settings and with
+its tolerance 100× tighter ("method" points), so that both methods stand on one Pareto
+plot against the same solver reference (the explicit method at its finest settings).
+
 References (errors are measured against them):
   * solver reference: the spec's mesh with the finest level of every solver factor
     (strain_increment, tolerance, time_step_safety) at once. The solver axes are measured
@@ -106,35 +110,35 @@ class ConvergenceGrid:
         return sorted(points, key=lambda p: -setting(p.spec, factor))
 
 
+#: The spec field of each factor (dotted path, SpecimenSpec.with_values).
+FACTOR_FIELDS = {"cell_size": "geometry.cell_size_mm",
+                 "strain_increment": "loading.strain_increment",
+                 "tolerance": "solver.tolerance",
+                 "time_step_safety": "solver.time_step_safety"}
+
+
+def _field(factor: str) -> str:
+    if factor not in FACTOR_FIELDS:
+        raise KeyError(f"unknown factor {factor!r}; factors: {', '.join(FACTORS)}")
+    return FACTOR_FIELDS[factor]
+
+
 def setting(spec: SpecimenSpec, factor: str) -> float:
     """The spec's value of one factor (spec units)."""
     if factor == "cell_size":
         return spec.geometry.mean_cell_size_mm
-    if factor == "strain_increment":
-        return spec.loading.strain_increment
-    if factor == "tolerance":
-        return spec.solver.tolerance
-    if factor == "time_step_safety":
-        return spec.solver.time_step_safety
-    raise KeyError(f"unknown factor {factor!r}; factors: {', '.join(FACTORS)}")
+    return spec.value(_field(factor))
 
 
 def with_setting(spec: SpecimenSpec, factor: str, value: float) -> SpecimenSpec:
     """A copy of the spec with one factor set (validated like any spec)."""
-    data = spec.model_dump(mode="json")
+    changes = {_field(factor): float(value)}
     if factor == "cell_size":
-        data["geometry"].update(cell_size_mm=float(value), n_cells=None)
+        changes["geometry.n_cells"] = None
     elif factor == "strain_increment":
         ratio = spec.loading.min_strain_increment / spec.loading.strain_increment
-        data["loading"].update(strain_increment=float(value),
-                               min_strain_increment=float(value * ratio))
-    elif factor == "tolerance":
-        data["solver"]["tolerance"] = float(value)
-    elif factor == "time_step_safety":
-        data["solver"]["time_step_safety"] = float(value)
-    else:
-        raise KeyError(f"unknown factor {factor!r}; factors: {', '.join(FACTORS)}")
-    return SpecimenSpec.model_validate(data)
+        changes["loading.min_strain_increment"] = float(value * ratio)
+    return spec.with_values(changes)
 
 
 def factor_levels(spec: SpecimenSpec, factor: str, quick: bool = False) -> list[float]:
@@ -169,6 +173,23 @@ def _label(factor: str, value: float) -> str:
     return f"{factor}={value:.4g}{unit}"
 
 
+#: How much the "method" points tighten the other method's own tolerance.
+METHOD_TOLERANCE_FACTOR = 0.01
+
+
+def method_points(base: SpecimenSpec) -> list[StudyPoint]:
+    """The other solution method at the spec's settings and with its tolerance tighter.
+    The solver reference is always explicit (its finest settings)."""
+    other = "implicit" if base.solver.method == "explicit" else "explicit"
+    field_name = "residual_tolerance" if other == "implicit" else "tolerance"
+    as_is = base.with_values({"solver.method": other})
+    tighter = as_is.with_values({f"solver.{field_name}": as_is.value(f"solver.{field_name}")
+                                 * METHOD_TOLERANCE_FACTOR})
+    return [StudyPoint(f"method={other}", "method", None, as_is, ("method",)),
+            StudyPoint(f"method={other}, {field_name}×{METHOD_TOLERANCE_FACTOR:g}", "method",
+                       None, tighter, ("method",))]
+
+
 def convergence_grid(spec: SpecimenSpec, quick: bool = False) -> ConvergenceGrid:
     """The study plan for one specimen: the default run, one-at-a-time variations of each
     factor, the solver reference and the mesh reference (see the module docstring).
@@ -177,10 +198,7 @@ def convergence_grid(spec: SpecimenSpec, quick: bool = False) -> ConvergenceGrid
     or 'modulus' run is the first part of it (the solver's path does not depend on what
     is delivered, only where it stops), so one run answers all three questions.
     """
-    data = spec.model_dump(mode="json")
-    data["loading"]["deliver"] = "full"
-    data["loading"]["n_frames"] = 0
-    base = SpecimenSpec.model_validate(data)
+    base = spec.with_values({"loading.deliver": "full", "loading.n_frames": 0})
 
     points = [StudyPoint("default", None, None, base, ("default",))]
     for factor in FACTORS:
@@ -209,6 +227,8 @@ def convergence_grid(spec: SpecimenSpec, quick: bool = False) -> ConvergenceGrid
             points.append(StudyPoint(f"reference with {_label(factor, own)}", "relaxed", own,
                                      with_setting(reference, factor, own),
                                      ("relaxed reference",)))
+    for point in method_points(base):
+        points.append(point)
     if not any("mesh reference" in p.roles for p in points):
         # the cell size cannot be refined (cell limit): the default is its own reference
         points[0] = StudyPoint("default", None, None, base, ("default", "mesh reference"))

@@ -38,7 +38,7 @@ print(json.dumps({"digest": digest.hexdigest(), "threads": numba.get_num_threads
 
 def _run_with_threads(spec: SpecimenSpec, threads: int, parallel_min_edges: int = 0) -> dict:
     # parallel_min_edges=0: the parallel loops really run on `threads` threads (by default
-    # a network this small is solved on one thread, see solver.PARALLEL_MIN_EDGES).
+    # a network this small is solved on one thread, see explicit.PARALLEL_MIN_EDGES).
     env = {**os.environ, "NUMBA_NUM_THREADS": str(threads),
            "MESOCRETE_PARALLEL_MIN_EDGES": str(parallel_min_edges)}
     out = subprocess.run([sys.executable, "-c", _DIGEST_SCRIPT, spec.model_dump_json()],
@@ -81,8 +81,7 @@ def test_macroscopic_elastic_constants_of_a_mortar_lattice():
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["C1", "C2", "C3", "C4", "C5"])
 def test_default_time_step_is_stable_on_the_paper_specimens(name):
-    result = simulate(preset(name).model_copy(update={
-        "loading": preset(name).loading.model_copy(update={"deliver": "modulus"})}))
+    result = simulate(preset(name).with_deliver("modulus"))
     curve = result.curve
     assert np.all(np.isfinite(curve["stress_mpa"]))
     assert result.summary["energy_balance_error"] < 0.01
