@@ -90,6 +90,7 @@ def test_scope_matrix(guarded):
         ("GET", f"{run}/curve", None, "read", {200}),
         ("GET", f"{run}/frames", None, "read", {200}),
         ("GET", f"{run}/frames/0", None, "read", {200}),
+        ("GET", f"{run}/frames/0/crack_width", None, "read", {200}),
         ("GET", f"{run}/export", None, "read", {200}),
         ("GET", "/api/studies", None, "read", {200}),
         ("GET", f"/api/studies/{study}", None, "read", {200}),
@@ -112,6 +113,7 @@ def test_scope_matrix(guarded):
         ("GET", "/api/simulations/{run_id}/mesh"), ("GET", "/api/simulations/{run_id}/curve"),
         ("GET", "/api/simulations/{run_id}/frames"),
         ("GET", "/api/simulations/{run_id}/frames/{index}"),
+        ("GET", "/api/simulations/{run_id}/frames/{index}/{array}"),
         ("GET", "/api/simulations/{run_id}/export"), ("GET", "/api/studies"),
         ("GET", "/api/studies/{study_id}"), ("POST", "/api/simulations"),
         ("POST", "/api/simulations/{run_id}/cancel"), ("POST", "/api/studies"),
@@ -133,7 +135,7 @@ def test_scope_matrix(guarded):
         assert answer.status_code in expected, (method, target, caller, answer.text)
         if answer.status_code == 401:
             assert answer.headers["www-authenticate"] == "Bearer"
-    assert len(matrix) == len(endpoints) * len(CALLERS) == 84
+    assert len(matrix) == len(endpoints) * len(CALLERS) == 88
 
 
 def test_ownership_revocation_and_hashes_only(guarded):

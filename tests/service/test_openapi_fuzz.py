@@ -39,7 +39,7 @@ def before_generate_path_parameters(context, strategy):
     return st.one_of(strategy, strategy.map(with_finished_run))
 
 
-#: Generated cases per operation and mode (x 2 modes, positive and negative, x 21
+#: Generated cases per operation and mode (x 2 modes, positive and negative, x 22
 #: operations, x 2 databases).
 CASES_PER_OPERATION = 30
 
@@ -100,7 +100,7 @@ def test_api_conforms_to_its_schema(fuzz_service):
     server_errors = sum(n for code, n in statuses.items() if code >= 500)
     print(f"schemathesis: {n_cases[0]} cases over {n_operations} operations, "
           f"{sum(statuses.values())} answers, {server_errors} 5xx; by status {sorted(statuses.items())}")
-    assert n_operations >= 21
+    assert n_operations >= 22
     assert not failures, "\n\n".join(failures)
     assert server_errors == 0
     assert n_cases[0] >= 1000          # per archive

@@ -88,7 +88,13 @@ def submit_study(body: StudyCreate, session: SessionDep, queue: QueueDep,
     or nothing: a point over a limit refuses the study before anything is queued, and the
     study is archived with its runs in one transaction."""
     if body.kind == "convergence":
-        grid = convergence_grid(body.spec, quick=body.quick)
+        try:
+            grid = convergence_grid(body.spec, quick=body.quick)
+        except (ValidationError, ValueError) as error:
+            # A level of the grid can leave a field's range for an extreme base spec
+            # (a load increment refined to 0): the spec cannot be studied so, a 422.
+            first = error.errors()[0]["msg"] if isinstance(error, ValidationError) else str(error)
+            raise _invalid("spec", f"the convergence grid of this spec is not valid: {first}") from None
         plan = [(p.label, p.spec, list(p.roles)) for p in grid.points]
     else:
         plan = [(label, spec, []) for label, spec in _points(body)]
