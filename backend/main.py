@@ -9,8 +9,6 @@ from pathlib import Path
 
 import plotly
 from fastapi import FastAPI, Request
-from fastapi.encoders import jsonable_encoder
-from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 from redis.exceptions import RedisError
@@ -25,7 +23,6 @@ from backend.api.submissions import SubmitBatcher
 from backend.core.config import Settings, get_settings
 from backend.core.db import create_archive_engine
 from backend.jobqueue import connect_async_redis, connect_redis, make_queue
-from mesocrete.validation_messages import readable_errors
 
 PLOTLY_JS = Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
 
@@ -64,12 +61,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                                    settings=settings, redis=async_redis)
     app.state.submissions = SubmitBatcher(sessions=app.state.sessionmaker, queue=app.state.queue,
                                           settings=settings, views=app.state.run_views)
-
-    @app.exception_handler(RequestValidationError)
-    async def _invalid_request(_request: Request, exc: RequestValidationError) -> JSONResponse:
-        # FastAPI's own 422 body, with the messages users read (no "Value error, ").
-        return JSONResponse({"detail": jsonable_encoder(readable_errors(exc.errors()))},
-                            status_code=422)
 
     @app.exception_handler(OperationalError)
     async def _database_unavailable(_request: Request, exc: OperationalError) -> JSONResponse:

@@ -5,7 +5,7 @@
 - Validation errors: FastAPI's own handler echoes the offending input, and a NaN or
   Infinity in it (Python's json accepts them) made that answer unserialisable: a 500.
   Here the echo is made plain JSON: non-finite numbers as strings, long or deep inputs
-  cut short.
+  cut short; the messages as users read them (mesocrete.validation_messages).
 - Bodies over Settings.max_body_bytes are refused (413) before they are read: from the
   Content-Length when given, else by counting the chunks as they arrive. A NUL in the
   path or query is refused (422) there too.
@@ -27,6 +27,7 @@ from starlette.types import ASGIApp, Message, Receive, Scope, Send
 from backend.access import AccessDenied
 from backend.api.submissions import (ActiveRunLimit, QueueUnavailable, SubmissionRefused,
                                      TooCostly)
+from mesocrete.validation_messages import message
 
 _STATUS = {ActiveRunLimit: 429, TooCostly: 422, QueueUnavailable: 503}
 
@@ -67,7 +68,7 @@ def plain(value: Any, depth: int = 0) -> Any:
 
 async def _validation_error(_request: Request, exc: RequestValidationError) -> JSONResponse:
     errors = [{"loc": [plain(part) for part in error.get("loc", ())],
-               "msg": plain(error.get("msg", "")), "type": plain(error.get("type", "")),
+               "msg": plain(message(error)), "type": plain(error.get("type", "")),
                **({"input": plain(error["input"])} if "input" in error else {}),
                **({"ctx": plain(error["ctx"])} if error.get("ctx") else {})}
               for error in exc.errors()[:_ECHO_ITEMS]]
