@@ -254,3 +254,13 @@ def test_cli_creates_lists_and_revokes_tokens(private_archive, redis_url, queue_
         assert bad.returncode == 2
     app.state.queue.empty()
     get_settings.cache_clear()
+
+
+def test_the_cli_imports_the_web_stack_only_for_tokens():
+    import subprocess
+    import sys
+
+    probe = ("import sys, mesocrete.cli; "
+             "print(sorted({m.split('.')[0] for m in sys.modules} & {'backend', 'fastapi', 'sqlalchemy', 'redis'}))")
+    loaded = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+    assert loaded.stdout.strip() == "[]", loaded.stdout
