@@ -10,12 +10,47 @@ export class ApiError extends Error {
   }
 }
 
-async function send(url, options) {
+// The access token, once the server has asked for one: kept for this browser session
+// (sessionStorage: gone when the tab closes), sent with every call.
+const TOKEN_KEY = "mesocrete.token";
+
+export function accessToken() {
+  return sessionStorage.getItem(TOKEN_KEY);
+}
+
+export function forgetToken() {
+  sessionStorage.removeItem(TOKEN_KEY);
+}
+
+function askForToken(detail) {
+  const entered = window.prompt(
+    `${detail}\n\nThis server needs an access token (ask its admin, who makes one with ` +
+    "`mesocrete token create`). Paste yours:", "");
+  if (!entered || !entered.trim()) return false;
+  sessionStorage.setItem(TOKEN_KEY, entered.trim());
+  return true;
+}
+
+// fetch with the token; on a 401, ask for a token once and try again.
+async function send(url, options = {}, retried = false) {
+  const headers = { ...(options.headers || {}) };
+  const token = accessToken();
+  if (token) headers.Authorization = `Bearer ${token}`;
+  let response;
   try {
-    return await fetch(url, options);
+    response = await fetch(url, { ...options, headers });
   } catch (error) {
     throw new ApiError(0, `The server cannot be reached (${error.message})`, url);
   }
+  if (response.status === 401 && !retried) {
+    const body = parse(await response.clone().text());
+    const detail = body && typeof body === "object" && "detail" in body ? body.detail : body;
+    forgetToken();
+    if (askForToken(detail || "The server needs an access token.")) {
+      return send(url, options, true);
+    }
+  }
+  return response;
 }
 
 function parse(text) {
@@ -30,7 +65,8 @@ async function failure(response, url) {
 }
 
 async function request(url, options = {}) {
-  const response = await send(url, { headers: { Accept: "application/json" }, ...options });
+  const response = await send(url, {
+    ...options, headers: { Accept: "application/json", ...(options.headers || {}) } });
   if (!response.ok) throw await failure(response, url);
   return parse(await response.text());
 }

@@ -41,6 +41,11 @@ def test_services_and_their_settings():
     assert services["backend"]["depends_on"]["postgres"]["condition"] == "service_healthy"
     worker = services["worker"]
     assert "container_name" not in worker and "ports" not in worker   # --scale worker=N
+    # Every service comes back by itself and says whether it is healthy.
+    for name, service in services.items():
+        assert service.get("restart") in ("always", "unless-stopped"), name
+        assert service["healthcheck"]["test"], name
+    assert "--healthcheck" in _command({"command": services["worker"]["healthcheck"]["test"]})
 
 
 def test_commands_match_make_run():
@@ -75,3 +80,13 @@ def test_environment_matches_settings_and_run_sh():
         assert f"export {key}=" in run_sh
     volumes = _compose()["volumes"]
     assert {"data", "numba-cache"} <= set(volumes)
+
+
+def test_make_runs_private_redis_keeps_its_data():
+    """The private redis-server of `make run` writes an append-only file under data/redis,
+    so queued runs survive its restart (tests/service/test_faults.py restarts one started
+    with the same options)."""
+    run_sh = _run_sh()
+    line = run_sh[run_sh.index("redis-server --bind"):].split("&\n", 1)[0]
+    assert "--appendonly yes" in line and '--dir "$ROOT/data/redis"' in line
+    assert "--maxmemory-policy noeviction" in line
