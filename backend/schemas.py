@@ -257,9 +257,13 @@ class StudyRun(BaseModel):
     status: str
     summary: dict[str, Any] | None = None
     errors: dict[str, float | None] | None = Field(
-        None, description="convergence: relative errors against the study's reference "
+        None, description="convergence: relative errors against the run's reference "
                           "(solver reference for solver factors, mesh reference for cell "
-                          "size) once both are finished.")
+                          "size) once that reference is finished.")
+    times: dict[str, float | None] | None = Field(
+        None, description="convergence: the time (s) by which the study ranks the run for "
+                          "each question (modulus, peak, full), as `mesocrete study "
+                          "convergence` does.")
 
 
 class StudyPublic(BaseModel):
@@ -273,6 +277,10 @@ class StudyPublic(BaseModel):
         None, description="seeds: per quantity (strength_mpa, strain_at_peak, "
                           "initial_modulus_mpa) n, mean, sd, cv, standard_error, min, max "
                           "over the finished runs (as `mesocrete study seeds`).")
+    pareto: dict[str, list[str]] | None = Field(
+        None, description="convergence: per question (modulus, peak, full) the labels of "
+                          "the runs no other run beats in both time and error, fastest "
+                          "first (as `mesocrete study convergence`).")
 
 
 class StudyBrief(BaseModel):

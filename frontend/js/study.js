@@ -2,7 +2,7 @@
 // their runs' status and results, polled until every run has ended; for a seed study the
 // mean, spread and standard error (computed by the API), and a plot of strength and strain
 // at peak per point; for a convergence study each run's error against its reference over
-// its wall time, with the fastest run for each error level joined (the Pareto front).
+// its time for that question, with the Pareto front the API computed joined.
 // "Compare the finished runs" opens their curves on the Compare page.
 
 import { api } from "./api.js";
@@ -149,44 +149,38 @@ function drawPoints(target, study) {
   return window.Plotly.react(target, traces, layout, { displaylogo: false, responsive: true });
 }
 
-const ERROR_COLORS = { modulus_error: "#2b5d8a", strength_error: "#c05a00", peak_strain_error: "#3a8a3a", curve_error: "#7a3a8a" };
+const ERROR_COLORS = { modulus_error: "#2b5d8a", strength_error: "#c05a00", curve_error: "#7a3a8a" };
+// The study's questions and the error that judges each (mesocrete.studies.metrics).
+const QUESTIONS = [["modulus", "modulus_error"], ["peak", "strength_error"], ["full", "curve_error"]];
 
-// The runs no faster run beats in this error: sorted by time, each one more accurate
-// than every faster one.
-function paretoFront(points) {
-  const front = [];
-  for (const p of [...points].sort((a, b) => a.time - b.time)) {
-    if (!front.length || p.error < front[front.length - 1].error) front.push(p);
-  }
-  return front;
-}
-
+// Each run's error against its time for every question, and the Pareto front the API
+// computed (mesocrete.studies.convergence.evaluate): the browser only draws.
 function drawConvergence(target, study) {
-  const finished = study.runs.filter((run) => run.status === "finished" && run.summary && run.errors);
-  const keys = [...new Set(finished.flatMap((run) => Object.keys(run.errors)))];
+  const finished = study.runs.filter((run) => run.status === "finished" && run.errors && run.times);
   const traces = [];
-  for (const key of keys) {
+  for (const [question, key] of QUESTIONS) {
     // A reference's own error is 0, which a log axis cannot show: it is left out.
-    const points = finished.filter((run) => run.errors[key] > 0)
-      .map((run) => ({ time: run.summary.wall_time_s, error: 100 * run.errors[key], label: run.label }));
+    const points = finished.filter((run) => run.errors[key] > 0 && run.times[question] > 0)
+      .map((run) => ({ time: run.times[question], error: 100 * run.errors[key], label: run.label }));
     if (!points.length) continue;
-    const color = ERROR_COLORS[key] || "#555";
+    const color = ERROR_COLORS[key];
     const name = key.replace("_error", "").replaceAll("_", " ");
     traces.push({ name: `${name} error`, legendgroup: key, x: points.map((p) => p.time), y: points.map((p) => p.error),
                   text: points.map((p) => p.label), mode: "markers", marker: { color, size: 9 },
                   hovertemplate: "%{text}<br>%{x:.2f} s, %{y:.3g} %<extra></extra>" });
-    const front = paretoFront(points);
+    const byLabel = new Map(points.map((p) => [p.label, p]));
+    const front = ((study.pareto || {})[question] || []).map((label) => byLabel.get(label)).filter(Boolean);
     traces.push({ name: `${name}: fastest for its error`, legendgroup: key, showlegend: false,
                   x: front.map((p) => p.time), y: front.map((p) => p.error), mode: "lines",
                   line: { color, width: 1, shape: "hv" }, hoverinfo: "skip" });
   }
   const layout = {
     margin: { l: 64, r: 24, t: 16, b: 72 },
-    xaxis: { title: { text: "Wall time of the run on its worker (s)" }, type: "log" },
+    xaxis: { title: { text: "Time to the question's answer (s; the study's work measure)" }, type: "log" },
     yaxis: { title: { text: "Error against the reference (%)" }, type: "log" },
     legend: { orientation: "h", y: -0.3 },
     paper_bgcolor: "#ffffff", plot_bgcolor: "#ffffff",
   };
-  target.setAttribute("aria-label", "Error against wall time of each run of the convergence study, with the Pareto front of each error");
+  target.setAttribute("aria-label", "Error against time of each run of the convergence study for each question, with the Pareto front of each");
   return window.Plotly.react(target, traces, layout, { displaylogo: false, responsive: true });
 }

@@ -166,22 +166,16 @@ def add_time_estimates(rows: list[dict]) -> float:
 
 def evaluate(rows: list[dict], max_strain: float) -> dict:
     """The study's evaluation, in place on `rows` (study_row, status 'ok' or not): each
-    run's errors against the solver and the mesh reference, its time per question, and
-    the Pareto front of each question. Called by the CLI's study and by the API for an
-    archived study; returns {'pareto': {question: labels}, 'rate_updates_per_s': rate}.
-    Raises SolverError when a reference run is missing or failed."""
-    references = {}
+    run's errors against the solver and the mesh reference (those of them that are
+    'ok'), its time per question, and the Pareto front of each question. Called by the
+    CLI's study and by the API for an archived study, finished or not; returns
+    {'pareto': {question: labels}, 'rate_updates_per_s': rate}."""
     for name, role in (("solver", "solver reference"), ("mesh", "mesh reference")):
-        ref = next((r for r in rows if role in r["roles"]), None)
-        if ref is None or ref["status"] != "ok":
-            what = ref["label"] if ref else role
-            raise SolverError(f"the {what} run is missing or failed, so no errors can be "
-                              f"measured{': ' + ref['message'] if ref else ''}")
-        references[name] = ref
-    for row in rows:
-        for name, ref in references.items():
-            _add_errors(row, ref, name, max_strain)
-    rate = add_time_estimates(rows)
+        ref = next((r for r in rows if role in r["roles"] and r["status"] == "ok"), None)
+        if ref is not None:
+            for row in rows:
+                _add_errors(row, ref, name, max_strain)
+    rate = add_time_estimates(rows) if any(r["status"] == "ok" for r in rows) else None
     return {"pareto": {q: pareto_front(rows, q) for q in metrics.QUESTIONS},
             "rate_updates_per_s": rate}
 
@@ -300,10 +294,14 @@ def run_convergence_study(spec: SpecimenSpec, *, quick: bool = False,
         if on_run is not None:
             on_run(index, total, point, row)
 
-    max_strain = grid.base.loading.max_strain
-    evaluate(rows, max_strain)
     solver_reference = next(r for r in rows if "solver reference" in r["roles"])
     mesh_reference = next(r for r in rows if "mesh reference" in r["roles"])
+    for ref in (solver_reference, mesh_reference):
+        if ref["status"] != "ok":
+            raise SolverError(f"the {ref['label']} run failed, so no errors can be measured: "
+                              f"{ref['message']}")
+    max_strain = grid.base.loading.max_strain
+    evaluate(rows, max_strain)
 
     # Verify the combined recommendation of each question (one run per distinct setting).
     plans = {q: recommend(grid, rows, q, target) for q in metrics.QUESTIONS}

@@ -128,23 +128,30 @@ def test_convergence_study_page_plots_error_against_time(page, live):
         timeout=300_000)
     study = live.http.get(f"/api/studies/{study_id}").json()
     assert study["finished"] == study["count"]
-    # One marker per run with a non-zero error, per error; the references (error 0) are
-    # left out of the log axis.
+    # One marker per run with a non-zero error, per question (its error against its time);
+    # the references (error 0) are left out of the log axis.
     expected = {}
-    for run in study["runs"]:
-        for key, value in run["errors"].items():
-            name = key.replace("_error", "").replace("_", " ") + " error"
-            expected[name] = expected.get(name, 0) + (value is not None and value > 0)
+    for question, key in (("modulus", "modulus_error"), ("peak", "strength_error"),
+                          ("full", "curve_error")):
+        name = key.replace("_error", "").replace("_", " ") + " error"
+        expected[name] = sum(1 for run in study["runs"]
+                             if (run["errors"][key] or 0) > 0 and (run["times"][question] or 0) > 0)
     page.wait_for_function("(document.getElementById('study-plot').data || []).length > 0")
     traces = dict(page.evaluate(
         "document.getElementById('study-plot').data"
         ".filter((t) => t.mode === 'markers').map((t) => [t.name, t.x.length])"))
     assert traces == {name: n for name, n in expected.items() if n}
     assert "strength error" in traces
-    # The front of each error is drawn through its fastest runs: errors fall along it.
+    # The front of each question is the API's (the study's own evaluation), drawn through
+    # its runs: time rises and error falls along it.
     fronts = page.evaluate(
         "document.getElementById('study-plot').data.filter((t) => t.mode === 'lines')"
         ".map((t) => [t.x, t.y])")
+    assert len(fronts) == len([n for n in expected.values() if n])
     for times, errors in fronts:
         assert times == sorted(times) and errors == sorted(errors, reverse=True)
+    by_label = {run["label"]: run for run in study["runs"]}
+    strength_front = [by_label[label]["times"]["peak"] for label in study["pareto"]["peak"]
+                      if by_label[label]["errors"]["strength_error"] > 0]
+    assert strength_front in [times for times, _ in fronts]
     screenshot(page, "study-convergence")

@@ -82,6 +82,18 @@ def test_convergence_study_reports_errors_against_its_references(service):
     assert max(strength_errors) > 0.0  # other settings give other answers
     mesh_reference = next(r for r in study["runs"] if "mesh reference" in r["roles"])
     assert mesh_reference["errors"]["strength_error"] == 0.0
+    # The Pareto front of each question, recomputed from the errors and times the API
+    # reports: sorted by time, each run more accurate than every faster one.
+    metric = {"modulus": "modulus_error", "peak": "strength_error", "full": "curve_error"}
+    for question, key in metric.items():
+        ranked = sorted((r for r in study["runs"] if r["errors"][key] is not None),
+                        key=lambda r: (r["times"][question], r["errors"][key]))
+        front, best = [], float("inf")
+        for run in ranked:
+            if run["errors"][key] < best:
+                front.append(run["label"])
+                best = run["errors"][key]
+        assert study["pareto"][question] == front, question
 
 
 def test_unknown_study_is_404(service):

@@ -17,7 +17,6 @@ Kinds:
 
 from __future__ import annotations
 
-import math
 import uuid
 from typing import Annotated
 
@@ -35,10 +34,15 @@ from backend.api.submissions import Submission, SubmissionRefused, archive_and_e
 from backend.schemas import (MAX_STUDY_RUNS, Message, StudiesPublic, StudyBrief, StudyCreate,
                              StudyKind, StudyPoint, StudyPublic, StudyRun, StudySubmitted)
 from mesocrete.io.arrays import curve_from_npz
+from mesocrete.io.json_values import plain_json
 from mesocrete.spec import SpecimenSpec
+from mesocrete.studies import metrics
+from mesocrete.studies.convergence import evaluate, factor_of, study_row
 from mesocrete.studies.grid import convergence_grid
-from mesocrete.studies.metrics import errors
-from mesocrete.studies.seeds import QUANTITIES, describe
+from mesocrete.studies.seeds import seed_statistics
+
+#: The errors a convergence study reports per run (mesocrete.studies.metrics.errors).
+ERROR_METRICS = ("modulus_error", "strength_error", "peak_strain_error", "curve_error")
 
 router = APIRouter(prefix="/studies", tags=["studies"])
 
@@ -120,10 +124,6 @@ def submit_study(body: StudyCreate, session: SessionDep, queue: QueueDep,
                           points=points)
 
 
-def _finite(value: float) -> float | None:
-    return value if math.isfinite(value) else None
-
-
 @router.get("", response_model=StudiesPublic,
             responses={401: {"model": Message}, 403: {"model": Message}})
 def list_studies(
@@ -162,14 +162,14 @@ def get_study(study_id: Annotated[str, Path(max_length=64)], session: SessionDep
         members.append(StudyRun(label=point["label"], roles=point["roles"], id=run.id,
                                 url=run_url(run.id), status=run.status,
                                 summary=run.summary))
-    statistics = None
+    statistics = pareto = None
     if study.kind == "convergence":
-        _add_convergence_errors(session, members)
+        pareto = _evaluate_convergence(session, members, runs)
     elif study.kind == "seeds":
         statistics = _seed_statistics(members)
     return StudyPublic(id=study.id, kind=study.kind, name=study.name, count=len(members),
                        finished=sum(m.status == "finished" for m in members), runs=members,
-                       statistics=statistics)
+                       statistics=statistics, pareto=pareto)
 
 
 @router.post("/{study_id}/cancel", response_model=StudyPublic,
@@ -196,11 +196,8 @@ def cancel_study(study_id: Annotated[str, Path(max_length=64)], session: Session
 
 
 def _seed_statistics(members: list[StudyRun]) -> dict[str, dict] | None:
-    summaries = [m.summary for m in members if m.status == "finished" and m.summary]
-    if not summaries:
-        return None
-    return {column: describe([float(s[name]) for s in summaries])
-            for name, column in QUANTITIES.items()}
+    return seed_statistics([m.summary for m in members
+                            if m.status == "finished" and m.summary])
 
 
 def _curve(session, run_id: str) -> dict[str, np.ndarray] | None:
@@ -208,21 +205,26 @@ def _curve(session, run_id: str) -> dict[str, np.ndarray] | None:
     return None if result is None else curve_from_npz(result.curve_npz)
 
 
-def _add_convergence_errors(session, members: list[StudyRun]) -> None:
-    """Errors of each finished run against its reference: the mesh reference for the
-    cell-size axis, the solver reference for everything else (mesocrete.studies.grid)."""
-    def reference(role: str) -> StudyRun | None:
-        return next((m for m in members if role in m.roles and m.status == "finished"), None)
-
-    curves = {role: _curve(session, m.id) for role in ("solver reference", "mesh reference")
-              if (m := reference(role)) is not None}
+def _evaluate_convergence(session, members: list[StudyRun], runs) -> dict | None:
+    """The study's own evaluation (mesocrete.studies.convergence.evaluate) over the
+    finished runs: each run's errors and times, and the Pareto fronts."""
+    rows, by_label = [], {}
     for member in members:
-        role = "mesh reference" if "cell_size" in member.roles else "solver reference"
-        if member.status != "finished" or curves.get(role) is None:
-            continue
-        curve = _curve(session, member.id)
+        curve = _curve(session, member.id) if member.status == "finished" and member.summary \
+            else None
         if curve is None:
+            rows.append({"label": member.label, "roles": member.roles,
+                         "factor": factor_of(member.roles), "status": member.status})
             continue
-        max_strain = float(np.max(curve["strain"])) if len(curve["strain"]) else 0.0
-        member.errors = {k: _finite(float(v)) for k, v in
-                         errors(curve, curves[role], max_strain).items()}
+        row = study_row(member.label, member.roles, crud.run_spec(runs[member.id]),
+                        member.summary, curve)
+        rows.append(row)
+        by_label[member.label] = (member, row)
+    if not by_label:
+        return None
+    max_strain = crud.run_spec(runs[next(iter(by_label.values()))[0].id]).loading.max_strain
+    evaluation = evaluate(rows, max_strain)
+    for member, row in by_label.values():
+        member.errors = plain_json({m: row.get(m) for m in ERROR_METRICS if m in row}) or None
+        member.times = plain_json({q: row.get(f"time_{q}_s") for q in metrics.QUESTIONS})
+    return evaluation["pareto"]
