@@ -35,9 +35,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
-        # Everything imported and built so far lives as long as the process: out of the
-        # collector's reach, a full collection no longer walks it (it stalled every
-        # request in flight for ~90 ms, a few times a second under load).
+        # Everything imported and built so far lives as long as the process: kept out of
+        # the collector's reach, so that a full collection does not walk it and stall the
+        # requests in flight (docs/BENCHMARKS.md, the API section).
         gc.freeze()
         yield
         engine.dispose()

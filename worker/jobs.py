@@ -30,6 +30,7 @@ from backend import crud
 from backend.core.config import get_settings
 from backend.core.db import session_factory
 from backend.models import Run, utc_now
+from mesocrete.io.json_values import plain_json
 from worker.spool import persist
 
 log = logging.getLogger(__name__)
@@ -49,19 +50,6 @@ def _json_number(value: Any) -> Any:
     except (TypeError, ValueError):
         return str(value)
     return number if math.isfinite(number) else None
-
-
-def _json_clean(value: Any) -> Any:
-    """Plain JSON values (numpy scalars and arrays converted, NaN/Inf -> None)."""
-    if isinstance(value, dict):
-        return {str(k): _json_clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_clean(v) for v in value]
-    if hasattr(value, "tolist"):
-        return _json_clean(value.tolist())
-    if isinstance(value, (int, str, bool)) or value is None:
-        return value
-    return _json_number(value)
 
 
 class ProgressReporter:
@@ -176,8 +164,8 @@ def run_simulation(run_id: str) -> dict[str, Any]:
             job.meta["simulate_s"] = wall
             job.save_meta()
 
-        summary = _json_clean(dict(result.summary))
-        mesh_json = json.dumps(_json_clean(mesh_to_compact_dict(result.mesh)),
+        summary = plain_json(dict(result.summary))
+        mesh_json = json.dumps(plain_json(mesh_to_compact_dict(result.mesh)),
                                separators=(",", ":"), allow_nan=False)
         frames = [crud.FrameBlob(index=int(f.index), strain=float(f.strain),
                                  stress_mpa=float(f.stress_mpa), is_peak=bool(f.is_peak),

@@ -19,11 +19,10 @@ reading of a row, and a GET
 Every REGISTRY_CLEANUP_INTERVAL_S one GET first runs RQ's cleanup of the started-job
 registry, which fails the jobs of dead workers: the GETs of those runs then disagree.
 
-Server CPU per GET under 50 clients (bench/bench_api.py's load generator): 0.5 ms from the
-kept row, 2.2 ms when each request re-read its row (thread-pool hop, ORM, encoding), 0.67
-ms for a first read in batches. Everything but the reads runs on the event loop, so the
-cache needs no lock; the cancel route, in the thread pool, only drops an entry (a dict
-pop, atomic).
+Keeping rows saves each GET the thread-pool hop, the ORM read and the encoding
+(bench/bench_api.py measures it: docs/BENCHMARKS.md). Everything but the reads runs on
+the event loop, so the cache needs no lock; the cancel route, in the thread pool, only
+drops an entry (a dict pop, atomic).
 """
 
 from __future__ import annotations
