@@ -53,6 +53,23 @@ async function send(url, options = {}, retried = false) {
   return response;
 }
 
+// A download through send(), so that it carries the token (a plain <a href> would not):
+// the answer becomes a blob URL that a temporary link saves under the server's filename.
+export async function download(url) {
+  const response = await send(url);
+  if (!response.ok) throw await failure(response, url);
+  const disposition = response.headers.get("Content-Disposition") || "";
+  const named = /filename="?([^";]+)"?/.exec(disposition);
+  const blobUrl = URL.createObjectURL(await response.blob());
+  const link = document.createElement("a");
+  link.href = blobUrl;
+  link.download = named ? named[1] : url.split("/").pop().split("?")[0];
+  document.body.append(link);
+  link.click();
+  link.remove();
+  setTimeout(() => URL.revokeObjectURL(blobUrl), 60_000);
+}
+
 function parse(text) {
   if (!text) return null;
   try { return JSON.parse(text); } catch { return text; }

@@ -2,7 +2,7 @@
 // failed run; for a finished run the mesh with crack evolution (frame slider, play),
 // the stress-strain curve with the current frame, the summary, the spec and downloads.
 
-import { api } from "./api.js";
+import { api, download } from "./api.js";
 import { renderColorbar } from "./colorbar.js";
 import { loadPlotly, moveMarker, onCurveClick, plotRunCurve, purgePlot } from "./curve_plot.js";
 import { date, duration, el, errorText, fixed, number, size, tagNodes } from "./format.js";
@@ -330,7 +330,16 @@ class RunViewer {
 
   updateDownloads(index) {
     const id = this.run.id;
-    const link = (params, text) => el("li", {}, el("a", { href: api.exportUrl(id, params), download: "", text }));
+    const link = (params, text) => {
+      const anchor = el("a", { href: api.exportUrl(id, params), download: "", text });
+      // fetched with the access token when the server needs one (a plain link has none)
+      anchor.addEventListener("click", (event) => {
+        event.preventDefault();
+        download(anchor.href).catch((error) => this.downloads.append(
+          el("li", { class: "error", role: "alert", text: `Download failed: ${errorText(error)}` })));
+      });
+      return el("li", {}, anchor);
+    };
     this.downloads.replaceChildren(
       link({ format: "json" }, "Everything (JSON: run, spec, summary, curve, frames, mesh)"),
       link({ format: "csv" }, "Stress-strain curve (CSV)"),

@@ -11,6 +11,7 @@ committed ones with ``SCREENSHOT_DIR=docs/screenshots pytest -m browser tests/br
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import os
 import random
@@ -18,6 +19,7 @@ import subprocess
 import sys
 import time
 import uuid
+from collections.abc import Iterator
 from pathlib import Path
 
 import httpx
@@ -81,9 +83,11 @@ class LiveService:
         raise AssertionError(f"run {run_id} still {run['status']} after {timeout} s; logs in {self.log_dir}")
 
 
-@pytest.fixture(scope="session")
-def live(tmp_path_factory, redis_url) -> LiveService:
-    tmp = tmp_path_factory.mktemp("browser-service")
+@contextlib.contextmanager
+def running_service(tmp: Path, redis_url: str, n_workers: int = N_WORKERS,
+                    **settings: str) -> Iterator[LiveService]:
+    """The real API (uvicorn) and n_workers RQ workers on a fresh SQLite archive of their
+    own; `settings` are extra environment variables (backend/core/config.py)."""
     port = free_port()
     env = {**os.environ,
            "DATABASE_URL": f"sqlite:///{tmp / 'archive.db'}",
@@ -91,7 +95,7 @@ def live(tmp_path_factory, redis_url) -> LiveService:
            "QUEUE_NAME": f"browser-{uuid.uuid4().hex[:8]}",
            "PROGRESS_INTERVAL_S": "0.2",
            "NUMBA_NUM_THREADS": "1",
-           "PYTHONUNBUFFERED": "1"}
+           "PYTHONUNBUFFERED": "1", **settings}
     subprocess.run([sys.executable, "-m", "backend.migrate"], check=True, cwd=ROOT, env=env)
     processes = []
 
@@ -102,9 +106,10 @@ def live(tmp_path_factory, redis_url) -> LiveService:
 
     start("api", "-m", "uvicorn", "backend.main:app", "--host", "127.0.0.1", "--port", str(port),
           "--log-level", "warning")
-    for i in range(N_WORKERS):
-        start(f"worker-{i}", "-m", "worker", "--name", f"browser-test-{os.getpid()}-{i}")
+    for i in range(n_workers):
+        start(f"worker-{i}", "-m", "worker", "--name", f"browser-test-{os.getpid()}-{tmp.name}-{i}")
     service = LiveService(f"http://127.0.0.1:{port}", tmp)
+    service.env = env
     try:
         deadline = time.monotonic() + 120
         while True:
@@ -112,8 +117,8 @@ def live(tmp_path_factory, redis_url) -> LiveService:
                 if process.poll() is not None:
                     raise RuntimeError(f"a service process exited ({process.args}); logs in {tmp}")
             try:
-                health = service.http.get("/api/health").json()
-                if health.get("workers", 0) >= N_WORKERS:
+                health = service.http.get("/api/health")
+                if health.status_code == 200 and health.json().get("workers", 0) >= n_workers:
                     break
             except httpx.HTTPError:
                 pass
@@ -132,6 +137,12 @@ def live(tmp_path_factory, redis_url) -> LiveService:
                 process.kill()
                 process.wait()
             log.close()
+
+
+@pytest.fixture(scope="session")
+def live(tmp_path_factory, redis_url) -> Iterator[LiveService]:
+    with running_service(tmp_path_factory.mktemp("browser-service"), redis_url) as service:
+        yield service
 
 
 @pytest.fixture(scope="session")
