@@ -36,6 +36,16 @@ log = logging.getLogger(__name__)
 FORK_GUARD = threading.Lock()
 
 
+def _save(session, run_id: str, result: dict[str, Any]) -> bool:
+    """crud.save_result; False if the run no longer takes it, or if another copy of this
+    job stored it concurrently (unique run id / frame)."""
+    try:
+        return crud.save_result(session, run_id=run_id, **result)
+    except IntegrityError:
+        session.rollback()
+        return False
+
+
 def persist(sessions, *, run_id: str, result: dict[str, Any], settings: Settings,
             sleep: Callable[[float], None] = time.sleep) -> str:
     """Store `result` (the keyword arguments of crud.save_result, less the session).
@@ -44,12 +54,7 @@ def persist(sessions, *, run_id: str, result: dict[str, Any], settings: Settings
     for attempt in range(1, settings.persist_attempts + 1):
         try:
             with sessions() as session:
-                try:
-                    saved = crud.save_result(session, run_id=run_id, **result)
-                except IntegrityError:
-                    # Another copy of this job persisted concurrently (unique run id / frame).
-                    session.rollback()
-                    saved = False
+                saved = _save(session, run_id, result)
             return "stored" if saved else "not stored"
         except SQLAlchemyError as exc:
             if attempt == settings.persist_attempts:
@@ -105,11 +110,7 @@ def record_spooled(sessions, directory: Path) -> int:
         with FORK_GUARD:
             try:
                 with sessions() as session:
-                    try:
-                        saved = crud.save_result(session, run_id=run_id, **result)
-                    except IntegrityError:
-                        session.rollback()
-                        saved = False
+                    saved = _save(session, run_id, result)
                     if not saved:
                         run = crud.get_run(session, run_id=run_id)
                         log.info("run %s: spooled result not needed (the run is %s)", run_id,

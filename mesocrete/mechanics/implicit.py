@@ -38,6 +38,7 @@ import numpy as np
 
 from ..spec import SpecimenSpec
 from . import implicit_kernels as ik
+from .laws import LAW_CONTACT_FRICTION
 from .linear import Factorization, dot, gmres, stiffness_pattern
 from .network import Network
 from .state import IncrementOutcome, SolverState
@@ -57,6 +58,8 @@ MAX_BACKTRACKS = 6
 #: (solver.max_newton_iterations bounds it too); an increment that fails is finished by the
 #: explicit method from the best iterate.
 STALL_WINDOW = 3
+#: Largest move of a cell's point in one Newton step, in plate steps of the increment.
+STEP_LIMIT = 100.0
 #: Sub-steps of the path work of an accepted increment.
 PATH_SUBSTEPS = 8
 
@@ -100,9 +103,14 @@ class ImplicitMethod:
         cells = network.n_cells
         self.scale = np.column_stack([np.ones(cells), np.ones(cells),
                                       1.0 / network.lever[:cells]]).ravel()
+        # (u, v, θ·lever): how far a step moves a cell's points
+        self.reach_scale = np.column_stack([np.ones(cells), np.ones(cells),
+                                            network.lever[:cells]])
         self.elastic_law = np.column_stack([network.per_spring(network.kn),
                                             np.zeros(ns), np.zeros(ns),
                                             network.per_spring(network.ks)])
+        self.contact_friction = network.per_spring(network.law) == LAW_CONTACT_FRICTION
+        self.shear_floor = PRECONDITIONER_FLOOR * self.elastic_law[:, 3]
         self.factor: Factorization | None = None
         self.previous_step: np.ndarray | None = None  # cells' displacement in the last increment
         self.previous_plate_step = 0.0
@@ -131,6 +139,21 @@ class ImplicitMethod:
         ik.stiffness_values(n.normal, n.lever_a, n.lever_b, law_matrix, self.blocks)
         return self.pattern.matrix(self.blocks)
 
+    def _newton_law(self) -> np.ndarray:
+        """The tangent, with a sliding plate contact given PRECONDITIONER_FLOOR of its
+        shear stiffness: where every contact slides, the rigid translation of the
+        specimen along the plates has no stiffness at all (a singular Newton matrix). It
+        changes the iteration, not the equilibrium it converges to, and is used only once
+        a step had to be limited (elsewhere it slows Newton: C2-size hard cases finished
+        3-5x more increments by the explicit method with it)."""
+        law = self.tangent
+        sliding = self.contact_friction & (law[:, 3] < self.shear_floor)
+        if not sliding.any():
+            return law
+        law = law.copy()
+        law[sliding, 3] = self.shear_floor[sliding]
+        return law
+
     def _refactor(self) -> None:
         """Factorize the SPD preconditioner from the present tangents."""
         floor = PRECONDITIONER_FLOOR * self.elastic_law
@@ -151,6 +174,7 @@ class ImplicitMethod:
             trial[: n.n_cells] += (plate_step / self.previous_plate_step) * self.previous_step
         self._work = _Work()
         self._floor = reaction_floor
+        self._plate_step = plate_step
         self._external = None
         residual = self._evaluate_counted(trial, want_tangent=True)
         self._external = abs(0.5 * (s.body_force[top, 1] + self.body_force[top, 1]) * plate_step)
@@ -164,7 +188,8 @@ class ImplicitMethod:
         best, reaction = w.best if w.best is not None else (trial, 0.0)
         return IncrementOutcome(False, False, w.iterations, w.evaluations, w.ratio,
                                 w.linear_iterations, w.factorizations,
-                                best_displacement=best, best_reaction=reaction)
+                                best_displacement=best, best_reaction=reaction,
+                                best_ratio=w.best_ratio)
 
     def _evaluate_counted(self, displacement, want_tangent):
         self._work.evaluations += 1
@@ -192,6 +217,7 @@ class ImplicitMethod:
         norm = self._norm(residual)
         energy = math.inf
         history: list[float] = []
+        regularize = False
         for _ in range(self.max_iterations):
             if self._converged(residual, energy, trial):
                 return True, trial, residual
@@ -204,7 +230,7 @@ class ImplicitMethod:
             if self.factor is None:
                 self._refactor()
                 w.factorizations += 1
-            tangent = self._matrix(self.tangent)
+            tangent = self._matrix(self._newton_law() if regularize else self.tangent)
             krylov = gmres(tangent, residual, self.factor.solve, tolerance=KRYLOV_TOLERANCE,
                            max_iterations=MAX_KRYLOV_ITERATIONS)
             w.linear_iterations += krylov.iterations
@@ -218,6 +244,15 @@ class ImplicitMethod:
                                tolerance=KRYLOV_TOLERANCE, max_iterations=MAX_KRYLOV_ITERATIONS)
                 w.linear_iterations += krylov.iterations
             step = krylov.solution.reshape(-1, 3)
+            # A sliding plate contact has no shear stiffness: where all of them slide, a
+            # rigid translation of the specimen costs nothing, and Newton's step can be
+            # huge along it (10^8 mm with aggregates 100x stiffer than the mortar). No
+            # step may move a point by more than STEP_LIMIT plate steps.
+            reach = float(np.max(np.abs(step * self.reach_scale)))
+            limit = STEP_LIMIT * self._plate_step
+            if reach > limit > 0.0:
+                step = step * (limit / reach)
+                regularize = True  # from now on, the sliding contacts keep a stiffness
             alpha = 1.0
             for _ in range(MAX_BACKTRACKS + 1):
                 candidate = trial.copy()

@@ -52,6 +52,12 @@ HARD_NEWTON_ITERATIONS = 8
 #: only slowly, but the implicit tolerance must still govern them, or tightening it would
 #: not tighten the curve.
 FALLBACK_TOLERANCE_FACTOR = 100.0
+#: The explicit method starts from Newton's best iterate only when that is this close to
+#: balance (out-of-balance ratio); otherwise it ramps the increment from the converged
+#: state (to solver.tolerance, as an explicit run would). The out-of-balance forces do work over the jump to the iterate that no energy
+#: term holds (aggregates 100x stiffer than mortar: 8 % of the plate's work from a 3e-2
+#: iterate); near balance it is negligible.
+SETTLE_FROM_BEST_BELOW = 1e-2
 
 ProgressCallback = Callable[[dict], None]
 
@@ -198,10 +204,13 @@ def _solve(mesh, network, spec, on_progress) -> SolveOutput:
                 continue
             if explicit is None:
                 explicit = ExplicitMethod(network, spec, state)
-            outcome = explicit.settle_from(
-                outcome.best_displacement, increment * height, outcome.best_reaction, floor,
-                tolerance=min(solver.tolerance,
-                              FALLBACK_TOLERANCE_FACTOR * solver.residual_tolerance))
+            tolerance = min(solver.tolerance,
+                            FALLBACK_TOLERANCE_FACTOR * solver.residual_tolerance)
+            if outcome.best_ratio <= SETTLE_FROM_BEST_BELOW:
+                outcome = explicit.settle_from(outcome.best_displacement, increment * height,
+                                               outcome.best_reaction, floor, tolerance)
+            else:
+                outcome = explicit.advance(increment * height, floor)
             counters.add(outcome, explicit.name)
             counters.explicit_fallbacks.append(len(rows))
             method.forget_predictor()

@@ -32,6 +32,7 @@ class IncrementOutcome:
     #: bodies, plates at the increment's end) and the plate reaction there
     best_displacement: np.ndarray | None = None
     best_reaction: float = 0.0
+    best_ratio: float = float("inf")
 
 
 @dataclass

@@ -39,6 +39,7 @@ Cases (name: what is hard about it):
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from dataclasses import dataclass, field
@@ -168,8 +169,30 @@ def _solved(name: str, started: float, curve: dict, summary: dict, n_cells: int,
         message=f"{len(curve['strain'])} increments, peak {peak(curve)[0]:.2f} MPa")
 
 
+#: The solution method the cases run with (None: each spec's own, the default explicit).
+_METHOD: list[str | None] = [None]
+
+#: Cases about the explicit method's time step, which the implicit method does not use.
+EXPLICIT_ONLY = ("tiny-cells-real-mass", "unstable-time-step", "time-step-at-limit")
+
+
+@contextlib.contextmanager
+def solution_method(method: str):
+    """Run the cases inside with solver.method = `method`."""
+    _METHOD[0] = method
+    try:
+        yield
+    finally:
+        _METHOD[0] = None
+
+
+def _with_method(spec: SpecimenSpec) -> SpecimenSpec:
+    return spec if _METHOD[0] is None else spec.with_values({"solver.method": _METHOD[0]})
+
+
 def simulate_case(name: str, spec: SpecimenSpec) -> CaseOutcome:
     """Run simulate(spec); a SolverError becomes a 'stopped' outcome with its message."""
+    spec = _with_method(spec)
     started = time.perf_counter()
     try:
         result = simulate(spec)
@@ -179,12 +202,15 @@ def simulate_case(name: str, spec: SpecimenSpec) -> CaseOutcome:
     s = result.summary
     return _solved(name, started, result.curve, s, s["n_cells"], s["warnings"],
                    {"steps": s["steps"], "unconverged_increments": s["unconverged_increments"],
+                    "explicit_fallback_increments": len(s.get("explicit_fallback_increments")
+                                                        or []),
                     "achieved_area_fraction": s["aggregate_area_fraction"],
                     "strain_at_peak": s["strain_at_peak"]})
 
 
 def solve_mesh_case(name: str, mesh: Mesh, spec: SpecimenSpec) -> CaseOutcome:
     """build_network + solve on a given mesh."""
+    spec = _with_method(spec)
     threading_layers.configure()  # solve() directly: the layers simulate() would choose
     started = time.perf_counter()
     network = build_network(mesh, spec)

@@ -14,7 +14,8 @@ from mesocrete.mechanics.network import build_network
 from mesocrete.mechanics.solver import SolverError, solve
 from mesocrete.spec import MAX_CELLS
 from . import cases as stability
-from .cases import BRITTLE_MATERIALS, CASES, ENERGY_TOLERANCE, base_spec, run_case
+from .cases import (BRITTLE_MATERIALS, CASES, ENERGY_TOLERANCE, EXPLICIT_ONLY, base_spec, run_case,
+                    solution_method)
 
 FAST = [c.name for c in CASES if not c.slow]
 SLOW = [c.name for c in CASES if c.slow]
@@ -51,6 +52,29 @@ def test_case(outcomes, name):
 @pytest.mark.parametrize("name", SLOW)
 def test_slow_case(outcomes, name):
     _check_outcome(outcomes(name), stability.case(name).expected)
+
+
+# The same catalogue with the implicit method (but for the explicit time-step cases): the
+# same outcome, the increments it left to the explicit method counted.
+IMPLICIT = [c.name for c in CASES if c.name not in EXPLICIT_ONLY]
+
+
+@pytest.mark.parametrize("name", [n for n in IMPLICIT if n in FAST])
+def test_case_with_the_implicit_method(name):
+    with solution_method("implicit"):
+        outcome = run_case(name)
+    _check_outcome(outcome, stability.case(name).expected)
+    if outcome.outcome == "solved" and "explicit_fallback_increments" in outcome.details:
+        print(f"{name}: {outcome.message}; "
+              f"{outcome.details['explicit_fallback_increments']} increments finished by the "
+              "explicit method")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", [n for n in IMPLICIT if n in SLOW])
+def test_slow_case_with_the_implicit_method(name):
+    with solution_method("implicit"):
+        _check_outcome(run_case(name), stability.case(name).expected)
 
 
 # --- what each case must show beyond the common checks ----------------------------------
