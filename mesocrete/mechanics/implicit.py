@@ -15,12 +15,15 @@ Each Newton iteration
      from below (PRECONDITIONER_FLOOR of its elastic one). The factor is reused over
      increments and refreshed only when GMRES needs many iterations (the factorization
      costs about 60 preconditioned solves; see shared notes/implicit-solver-costs.md);
-  3. backtracks along δ until ‖r‖ decreases (a line search).
+  3. backtracks along δ until ‖r‖ decreases (a line search), no step moving a point by
+     more than STEP_LIMIT plate steps.
 Converged when ‖r‖ ≤ residual_tolerance · max(|plate reaction|, reaction floor) — the
 explicit solver's measure, far tighter — and the energy of the last correction |δ·r| is
 below energy_tolerance × the increment's external work. An increment that does not
-converge is reported so, with its best iterate; the driver cuts it and, as a last resort,
-has the explicit method relax it from that iterate (ExplicitMethod.settle_from).
+converge (Newton cycling between the branches of springs near their kinks: the
+increments where cracks and sliding spread, docs/BENCHMARKS.md) is reported so, with its
+best iterate; the driver cuts it solver.max_increment_cuts times and then has the
+explicit method relax it (mechanics/solver.py).
 
 Energy: the springs' work over an accepted increment is booked along the straight path
 between the two states (PATH_SUBSTEPS sub-steps, history following the path); the
@@ -46,8 +49,7 @@ from .state import IncrementOutcome, SolverState
 #: Lower bound of the preconditioner's slopes, as a fraction of the elastic ones.
 PRECONDITIONER_FLOOR = 0.02
 #: Relative residual GMRES aims at in each Newton step (inexact Newton: a looser linear
-#: solve costs more Newton iterations but fewer GMRES ones; 1e-2 was the cheapest of
-#: 1e-2, 1e-3, 1e-4 on C2, see docs/BENCHMARKS.md).
+#: solve costs more Newton iterations but fewer GMRES ones; docs/BENCHMARKS.md).
 KRYLOV_TOLERANCE = 1e-2
 MAX_KRYLOV_ITERATIONS = 60
 #: GMRES iterations above which the preconditioner is refactorized (once per increment).
