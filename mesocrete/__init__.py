@@ -8,7 +8,8 @@ from the web layers (backend/, worker/).
 #: Part of every run's cache key (spec hash + version): raised whenever the solver's answer
 #: to the same spec changes, so the archive never serves a result the code no longer gives.
 #: 0.2.0: relaxation criterion relative to the peak reaction after the peak.
-__version__ = "0.2.0"
+#: 0.3.0: solver.method 'implicit' (the explicit answers are unchanged).
+__version__ = "0.3.0"
 
 from .spec import SpecimenSpec  # noqa: E402
 from .presets import preset, preset_names  # noqa: E402

@@ -195,6 +195,8 @@ def _solve(mesh, network, spec, on_progress) -> SolveOutput:
         floor = stop.peak_stress * area
         outcome = method.advance(increment * height, floor)
         counters.add(outcome, method.name)
+        newton_hard = method.name == "implicit" and outcome.iterations > HARD_NEWTON_ITERATIONS
+        fell_back = not outcome.advanced
         if not outcome.advanced:
             if cuts < solver.max_increment_cuts and increment > loading.min_strain_increment:
                 # cut the increment and try again from the same converged state
@@ -265,7 +267,8 @@ def _solve(mesh, network, spec, on_progress) -> SolveOutput:
         new_cracks = cracked - cracked_before
         cracked_before = cracked
         busy = CRACKING_FRACTION * max(n_softening_springs, 1)
-        hard = method.name == "implicit" and outcome.iterations > HARD_NEWTON_ITERATIONS
+        # (an increment the explicit method finished grows back as in an explicit run)
+        hard = newton_hard and not fell_back
         if new_cracks > busy or (stop.post_peak and stress < previous_stress - 0.02 * stop.peak_stress):
             increment = max(increment * 0.5, loading.min_strain_increment)
         elif new_cracks < 0.25 * busy and not hard:
