@@ -208,7 +208,7 @@ def _curve(session, run_id: str) -> dict[str, np.ndarray] | None:
 def _evaluate_convergence(session, members: list[StudyRun], runs) -> dict | None:
     """The study's own evaluation (mesocrete.studies.convergence.evaluate) over the
     finished runs: each run's errors and times, and the Pareto fronts."""
-    rows, by_label = [], {}
+    rows, evaluated, max_strain = [], [], None
     for member in members:
         curve = _curve(session, member.id) if member.status == "finished" and member.summary \
             else None
@@ -216,15 +216,14 @@ def _evaluate_convergence(session, members: list[StudyRun], runs) -> dict | None
             rows.append({"label": member.label, "roles": member.roles,
                          "factor": factor_of(member.roles), "status": member.status})
             continue
-        row = study_row(member.label, member.roles, crud.run_spec(runs[member.id]),
-                        member.summary, curve)
-        rows.append(row)
-        by_label[member.label] = (member, row)
-    if not by_label:
+        spec = crud.run_spec(runs[member.id])
+        max_strain = spec.loading.max_strain   # the same for every run of the grid
+        rows.append(study_row(member.label, member.roles, spec, member.summary, curve))
+        evaluated.append((member, rows[-1]))
+    if not evaluated:
         return None
-    max_strain = crud.run_spec(runs[next(iter(by_label.values()))[0].id]).loading.max_strain
     evaluation = evaluate(rows, max_strain)
-    for member, row in by_label.values():
+    for member, row in evaluated:
         member.errors = plain_json({m: row.get(m) for m in ERROR_METRICS if m in row}) or None
         member.times = plain_json({q: row.get(f"time_{q}_s") for q in metrics.QUESTIONS})
     return evaluation["pareto"]
