@@ -155,6 +155,8 @@ class RunSubmitted(BaseModel):
 
 class PresetPublic(BaseModel):
     name: str
+    test: str = Field(description="The lab test (loading.test): compression, tension, "
+                                  "splitting, bending or biaxial.")
     description: str
     width_mm: float
     height_mm: float

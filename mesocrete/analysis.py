@@ -1,5 +1,6 @@
-"""Derived quantities of a stress-strain curve: peak, initial modulus, Poisson's ratio,
-energy balance. Pure functions of the curve arrays (SimulationResult.curve)."""
+"""Derived quantities of a curve: peak, initial modulus, Poisson's ratio, energy balance,
+and the lab tests' own results (volumetric reversal, work of fracture). Pure functions of
+the curve arrays (SimulationResult.curve)."""
 
 from __future__ import annotations
 
@@ -40,8 +41,11 @@ def initial_modulus(curve: dict[str, np.ndarray]) -> float:
     return _slope_through_origin(curve["strain"][rows], curve["stress_mpa"][rows])
 
 
-def poisson_ratio(curve: dict[str, np.ndarray]) -> float:
-    """Lateral expansion / axial compression over the linear stage (-)."""
+def poisson_ratio(curve: dict[str, np.ndarray]) -> float | None:
+    """Lateral expansion / axial compression over the linear stage (-); None for a
+    curve without lateral strain."""
+    if "lateral_strain" not in curve:
+        return None
     rows = _linear_rows(curve)
     return _slope_through_origin(curve["strain"][rows], curve["lateral_strain"][rows])
 
@@ -60,3 +64,27 @@ def affine_poisson_estimate(shear_to_normal: float) -> float:
     """DESIGN §4: macroscopic ν of a random lattice with ks/kn = α under affine
     deformation, (1 − α)/(3 + α)."""
     return (1.0 - shear_to_normal) / (3.0 + shear_to_normal)
+
+
+def volumetric_reversal(curve: dict[str, np.ndarray]) -> tuple[float, float] | None:
+    """(stress / peak stress, strain) where the volumetric strain stops compacting (its
+    minimum, before or at the peak it has its turning point in real concrete at
+    0.75–0.95 f_c); None without a volumetric strain column or a peak."""
+    if "volumetric_strain" not in curve or len(curve["stress_mpa"]) == 0:
+        return None
+    peak_stress, _, _ = peak(curve)
+    if peak_stress <= 0:
+        return None
+    index = int(np.argmin(curve["volumetric_strain"]))
+    return float(curve["stress_mpa"][index] / peak_stress), float(curve["strain"][index])
+
+
+def work_of_fracture(curve: dict[str, np.ndarray]) -> float:
+    """Area under the force–displacement curve to the end of the run (N·mm), RILEM
+    TC-50's W_F (without self-weight: the model has none)."""
+    force, displacement = curve["force_n"], curve["displacement_mm"]
+    if len(force) == 0:
+        return 0.0
+    f = np.concatenate([[0.0], force])
+    d = np.concatenate([[0.0], displacement])
+    return float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(d)))

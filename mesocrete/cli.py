@@ -22,7 +22,7 @@ from pathlib import Path
 
 from pydantic import ValidationError
 
-from .presets import PAPER_SPECIMENS, preset
+from .presets import preset, preset_description, preset_names
 from .spec import SpecimenSpec
 from .validation_messages import message as validation_message
 
@@ -89,7 +89,7 @@ def add_spec_arguments(parser: argparse.ArgumentParser) -> None:
     """SPEC.json | --preset NAME, --seed, --cell-size (shared by `mesh` and `run`)."""
     parser.add_argument("spec", nargs="?", metavar="SPEC.json", help="specimen spec (JSON)")
     parser.add_argument("--preset", metavar="NAME",
-                        help=f"paper specimen instead of a file: {', '.join(PAPER_SPECIMENS)}")
+                        help=f"preset instead of a file: {', '.join(preset_names())}")
     parser.add_argument("--seed", type=int, metavar="N", help="override geometry.seed")
     parser.add_argument("--cell-size", type=float, metavar="MM",
                         help="override geometry.cell_size_mm (mean cell size, mm)")
@@ -98,21 +98,23 @@ def add_spec_arguments(parser: argparse.ArgumentParser) -> None:
 # --- presets ------------------------------------------------------------------------------
 
 def _presets(arguments: argparse.Namespace) -> int:
-    rows = [("name", "width mm", "height mm", "H/D", "cells (2 mm)", "paper use")]
-    for name, (width, height, use) in PAPER_SPECIMENS.items():
+    rows = [("name", "test", "width mm", "height mm", "cells", "what it is")]
+    for name in preset_names():
         spec = preset(name)
-        rows.append((name, f"{width:g}", f"{height:g}", f"{height / width:g}",
-                     str(spec.geometry.estimated_cells), use))
+        g = spec.geometry
+        rows.append((name, spec.loading.test, f"{g.width_mm:g}", f"{g.height_mm:g}",
+                     str(g.estimated_cells), preset_description(name)))
     widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]) - 1)]
     for row in rows:
         print("  ".join(cell.ljust(w) for cell, w in zip(row, widths)) + "  " + row[-1])
     print("\nAll: f_t 3.48 MPa, E 21876 MPa, ν 0.18, aggregates 6–20 mm (JSCE), "
-          "area fraction 0.38.")
+          "area fraction 0.38. The splitting disc's diameter is its width; the bending "
+          "beam's width is its length.")
     return 0
 
 
 def _add_presets_command(subcommands) -> None:
-    parser = subcommands.add_parser("presets", help="list the paper specimens C1–C5")
+    parser = subcommands.add_parser("presets", help="list the presets: paper specimens C1–C5 and the lab tests")
     parser.set_defaults(handler=_presets)
 
 

@@ -1,9 +1,13 @@
-"""Presets C1–C5: the specimens of paper Table 2 (width × height in mm).
+"""Presets: the paper's specimens C1–C5 (paper Table 2, uniaxial compression) and the lab's
+other standard tests on the same concrete (docs/LAB_TESTS.md).
 
-All share f_t = 3.48 MPa, E = 21876 MPa, ν = 0.18 (the SpecimenSpec defaults).
+All share f_t = 3.48 MPa, E = 21876 MPa, ν = 0.18 (the SpecimenSpec defaults): the lab
+tests are the same mix, so their results can be read against each other.
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 from .spec import Geometry, SpecimenSpec
 
@@ -24,16 +28,56 @@ PAPER_RESULTS = {
     "C2": {"peak_stress_mpa": 28.37, "strain_at_peak": 0.002101},
 }
 
+#: The lab tests: name -> (description, the spec's sections). Cell sizes are chosen so that
+#: each full run takes minutes, not hours, on a 2-core machine (`make bench`); loading
+#: increments are scaled to each test's strain at peak (tension and bending peak at about a
+#: tenth of compression's strain, so their increments are a tenth).
+LAB_PRESETS: dict[str, tuple[str, dict[str, Any]]] = {
+    "DT": ("direct tension, 50 × 100 mm prism glued to its plates",
+           {"geometry": {"width_mm": 50.0, "height_mm": 100.0, "cell_size_mm": 2.0},
+            "loading": {"test": "tension", "strain_increment": 2e-6,
+                        "min_strain_increment": 2e-7, "max_strain": 1e-3}}),
+    "BR": ("splitting (Brazilian), disc D = 100 mm, bearing strips D/12 (ASTM C496)",
+           {"geometry": {"width_mm": 100.0, "cell_size_mm": 2.5},
+            "loading": {"test": "splitting", "strain_increment": 1e-5,
+                        "min_strain_increment": 1e-6, "max_strain": 3e-3}}),
+    "TPB": ("notched three-point bending (RILEM TC-50), depth 100 mm, span 300 mm, "
+            "length 350 mm, notch half the depth",
+            {"geometry": {"width_mm": 350.0, "height_mm": 100.0, "cell_size_mm": 3.0,
+                          "span_mm": 300.0, "notch_depth_mm": 50.0},
+             "loading": {"test": "bending", "strain_increment": 5e-6,
+                         "min_strain_increment": 5e-7, "max_strain": 5e-3,
+                         "stop_stress_fraction": 0.05}}),
+    "BX": ("biaxial compression, 100 × 100 mm, σ2/σ1 = 1",
+           {"geometry": {"width_mm": 100.0, "height_mm": 100.0, "cell_size_mm": 3.0},
+            "loading": {"test": "biaxial", "stress_ratio": 1.0}}),
+    "BX05": ("biaxial compression, 100 × 100 mm, σ2/σ1 = 0.5",
+             {"geometry": {"width_mm": 100.0, "height_mm": 100.0, "cell_size_mm": 3.0},
+              "loading": {"test": "biaxial", "stress_ratio": 0.5}}),
+}
+
 
 def preset_names() -> list[str]:
-    return list(PAPER_SPECIMENS)
+    """Every preset: the paper's specimens, then the lab tests."""
+    return list(PAPER_SPECIMENS) + list(LAB_PRESETS)
+
+
+def preset_description(name: str) -> str:
+    key = name.upper()
+    if key in PAPER_SPECIMENS:
+        return f"uniaxial compression, {PAPER_SPECIMENS[key][2]}"
+    return LAB_PRESETS[key][0]
 
 
 def preset(name: str, **geometry_overrides) -> SpecimenSpec:
-    """The SpecimenSpec of a paper specimen; geometry fields may be overridden."""
+    """The SpecimenSpec of a preset; geometry fields may be overridden."""
     key = name.upper()
-    if key not in PAPER_SPECIMENS:
-        raise KeyError(f"unknown preset {name!r}; choose one of {', '.join(PAPER_SPECIMENS)}")
-    width, height, _ = PAPER_SPECIMENS[key]
-    geometry = Geometry(**{"width_mm": width, "height_mm": height, **geometry_overrides})
-    return SpecimenSpec(name=key, geometry=geometry)
+    if key in PAPER_SPECIMENS:
+        width, height, _ = PAPER_SPECIMENS[key]
+        geometry = Geometry(**{"width_mm": width, "height_mm": height, **geometry_overrides})
+        return SpecimenSpec(name=key, geometry=geometry)
+    if key in LAB_PRESETS:
+        sections = LAB_PRESETS[key][1]
+        data = {**sections, "geometry": {**sections["geometry"], **geometry_overrides}}
+        return SpecimenSpec.model_validate({"name": key, **data})
+    raise KeyError(f"unknown preset {name!r}; choose one of {', '.join(preset_names())}")

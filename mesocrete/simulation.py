@@ -33,10 +33,13 @@ def simulate(spec: SpecimenSpec, *,
     output = solve(mesh, network, spec, on_progress=on_progress)
     wall = time.perf_counter() - started
     curve = output.curve
-    peak_stress, strain_at_peak, _ = analysis.peak(curve)
+    peak_stress, strain_at_peak, peak_index = analysis.peak(curve)
     summary = {
+        "test": spec.loading.test,
         "peak_stress_mpa": peak_stress,
         "strain_at_peak": strain_at_peak,
+        "peak_force_n": float(curve["force_n"][peak_index]) if peak_index >= 0 else 0.0,
+        **test_results(spec, mesh, curve, on_progress),
         "initial_modulus_mpa": analysis.initial_modulus(curve),
         "poisson_ratio": analysis.poisson_ratio(curve),
         "final_strain": float(curve["strain"][-1]),
@@ -72,6 +75,44 @@ def simulate(spec: SpecimenSpec, *,
     }
     return SimulationResult(spec=spec, mesh=mesh, curve=curve, frames=output.frames,
                             summary=summary)
+
+
+def test_results(spec: SpecimenSpec, mesh, curve: dict, on_progress=None) -> dict:
+    """The results of the spec's own test (docs/LAB_TESTS.md), beside the common ones."""
+    test = spec.loading.test
+    peak_stress, _, peak_index = analysis.peak(curve)
+    if test == "compression":
+        reversal = analysis.volumetric_reversal(curve)
+        return {"volumetric_reversal_stress_ratio": reversal[0] if reversal else None,
+                "volumetric_reversal_strain": reversal[1] if reversal else None}
+    if test == "tension":
+        return {"tensile_strength_mpa": peak_stress}
+    if test == "splitting":
+        return {"splitting_strength_mpa": peak_stress,
+                "bearing_width_mm": spec.geometry.bearing_width_mm}
+    if test == "bending":
+        g = spec.geometry
+        ligament_area = (g.height_mm - g.notch_depth_mm) * g.thickness_mm
+        work = analysis.work_of_fracture(curve)
+        return {"flexural_strength_mpa": peak_stress,
+                "work_of_fracture_n_mm": work,
+                # N·mm/mm² = N/mm; ×1000 for N/m
+                "fracture_energy_n_per_m": 1000.0 * work / ligament_area,
+                "cmod_at_peak_mm": float(curve["cmod_mm"][peak_index]) if peak_index >= 0 else 0.0,
+                "final_force_fraction": (float(curve["force_n"][-1] / curve["force_n"][peak_index])
+                                         if peak_index >= 0 and curve["force_n"][peak_index] else None)}
+    if test == "biaxial":
+        # the same specimen (same mesh) in uniaxial compression, to its peak
+        reference = spec.with_values({"loading.test": "compression", "loading.stress_ratio": None,
+                                      "loading.deliver": "peak"})
+        uniaxial = simulate(reference).summary["peak_stress_mpa"]
+        achieved = (float(curve["lateral_stress_mpa"][peak_index] / peak_stress)
+                    if peak_index >= 0 and peak_stress else None)
+        return {"uniaxial_strength_mpa": uniaxial,
+                "biaxial_strength_ratio": peak_stress / uniaxial if uniaxial > 0 else None,
+                "stress_ratio_at_peak": achieved,
+                "stress_ratio": spec.loading.stress_ratio}
+    return {}
 
 
 #: A specimen small enough to run in well under a second once compiled.

@@ -50,9 +50,24 @@ class Geometry(_Model):
         description=f"Target number of Voronoi cells (overrides cell_size_mm), at most "
                     f"{MAX_CELLS}.")
     seed: int = Field(0, ge=0, lt=2**32, description="Random seed for nuclei and aggregates.")
+    span_mm: float | None = Field(
+        None, gt=0, le=10_000,
+        description="Bending only: distance between the two supports (mm); default "
+                    "3 × height_mm (RILEM TC-50: span 3 d).")
+    notch_depth_mm: float | None = Field(
+        None, ge=0, le=10_000,
+        description="Bending only: depth of the central notch from the bottom face (mm); "
+                    "default half the height. No spring crosses the notch.")
+    bearing_width_mm: float | None = Field(
+        None, gt=0, le=10_000,
+        description="Splitting and bending only: width of each bearing strip, support or "
+                    "loading head (mm); default D/12 for splitting (ASTM C496), "
+                    "height/10 for bending.")
 
     @property
     def area_mm2(self) -> float:
+        """Area of the specimen's rectangle (the disc of a splitting test lies inside it;
+        its own area is `loading.setups.specimen_area`)."""
         return self.width_mm * self.height_mm
 
     @property
@@ -176,7 +191,9 @@ class Plates(_Model):
     restraint: Literal["bonded", "friction"] = Field(
         "friction",
         description="Lateral restraint of the specimen at the loading plates: 'bonded' "
-                    "(no slip) or Coulomb 'friction' with friction_coefficient.")
+                    "(no slip) or Coulomb 'friction' with friction_coefficient. The "
+                    "tension test needs 'bonded' (its default there): its plates are "
+                    "glued and carry tension.")
     friction_coefficient: float = Field(
         0.1, ge=0, le=2.0, description="Plate–specimen friction coefficient (-).")
     elastic_modulus_mpa: float = Field(
@@ -184,7 +201,23 @@ class Plates(_Model):
         description="Plate modulus (MPa, steel 210 GPa) for the contact half-spring.")
 
 
+#: The lab's standard tests (DESIGN §2, docs/LAB_TESTS.md).
+TESTS = ("compression", "tension", "splitting", "bending", "biaxial")
+
+
 class Loading(_Model):
+    test: Literal["compression", "tension", "splitting", "bending", "biaxial"] = Field(
+        "compression",
+        description="Which test: 'compression' (uniaxial, plates top and bottom), "
+                    "'tension' (direct tension, plates glued top and bottom), 'splitting' "
+                    "(Brazilian disc of diameter width_mm between two bearing strips), "
+                    "'bending' (notched three-point bending of a width_mm × height_mm "
+                    "beam) or 'biaxial' (square specimen, plates on all four sides, "
+                    "lateral stress = stress_ratio × axial stress). docs/LAB_TESTS.md.")
+    stress_ratio: float | None = Field(
+        None, ge=0, le=1,
+        description="Biaxial only: lateral / axial compressive stress σ2/σ1, held "
+                    "constant through the run (-); default 1.")
     deliver: Literal["modulus", "peak", "full"] = Field(
         "full",
         description="What the run must deliver: 'modulus' (elastic stage only), 'peak' "
@@ -280,8 +313,9 @@ def hash_canonical(canonical_json: str) -> str:
 
 
 class SpecimenSpec(_Model):
-    """A concrete specimen in uniaxial compression: geometry, aggregates, materials,
-    plates, loading and solver settings. Canonical JSON + SHA-256 identify it."""
+    """A concrete specimen and the lab test it undergoes (`loading.test`): geometry,
+    aggregates, materials, plates, loading and solver settings. Canonical JSON + SHA-256
+    identify it."""
 
     name: str | None = Field(None, max_length=200, description="Optional label.")
     geometry: Geometry = Geometry()
@@ -290,6 +324,87 @@ class SpecimenSpec(_Model):
     plates: Plates = Plates()
     loading: Loading = Loading()
     solver: Solver = Solver()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _test_defaults(cls, data: Any) -> Any:
+        """Fill the defaults that depend on the test, where the input leaves them out, so
+        that the canonical JSON states them (and the spec hash follows them)."""
+        if not isinstance(data, Mapping):
+            return data
+        loading = data.get("loading")
+        test = loading.get("test") if isinstance(loading, Mapping) else None
+        if test not in TESTS or test == "compression":
+            return data
+        data = dict(data)
+        geometry = dict(data.get("geometry") or {}) if isinstance(
+            data.get("geometry") or {}, Mapping) else data.get("geometry")
+        if not isinstance(geometry, dict):
+            return data
+        width = geometry.get("width_mm", Geometry.model_fields["width_mm"].default)
+        numeric = isinstance(width, (int, float)) and not isinstance(width, bool)
+        if test == "tension":
+            plates = data.get("plates") or {}
+            if isinstance(plates, Mapping) and "restraint" not in plates:
+                data["plates"] = {**plates, "restraint": "bonded"}
+        elif test == "biaxial" and loading.get("stress_ratio") is None:
+            data["loading"] = {**loading, "stress_ratio": 1.0}
+        elif test == "splitting":
+            geometry.setdefault("height_mm", width)
+            if geometry.get("bearing_width_mm") is None and numeric:
+                geometry["bearing_width_mm"] = width / 12.0
+        elif test == "bending":
+            height = geometry.get("height_mm", Geometry.model_fields["height_mm"].default)
+            if isinstance(height, (int, float)) and not isinstance(height, bool):
+                if geometry.get("span_mm") is None:
+                    geometry["span_mm"] = 3.0 * height
+                if geometry.get("notch_depth_mm") is None:
+                    geometry["notch_depth_mm"] = 0.5 * height
+                if geometry.get("bearing_width_mm") is None:
+                    geometry["bearing_width_mm"] = 0.1 * height
+        data["geometry"] = geometry
+        return data
+
+    @model_validator(mode="after")
+    def _check_test(self) -> "SpecimenSpec":
+        """Each test's own fields, and only those."""
+        g, test = self.geometry, self.loading.test
+        uses = {"geometry.span_mm": ("bending",), "geometry.notch_depth_mm": ("bending",),
+                "geometry.bearing_width_mm": ("splitting", "bending"),
+                "loading.stress_ratio": ("biaxial",)}
+        for path, tests in uses.items():
+            if self.value(path) is not None and test not in tests:
+                raise ValueError(f"{path} is used only by the {' and '.join(tests)} "
+                                 f"test{'s' if len(tests) > 1 else ''}, not by "
+                                 f"'{test}'; leave it out")
+        if test == "tension" and self.plates.restraint != "bonded":
+            raise ValueError("the tension test glues the specimen to its plates: "
+                             "plates.restraint must be 'bonded' (its default there)")
+        if test == "splitting":
+            if g.width_mm != g.height_mm:
+                raise ValueError(f"the splitting test loads a disc of diameter "
+                                 f"geometry.width_mm ({g.width_mm:g} mm): height_mm must "
+                                 f"equal it or be left out (got {g.height_mm:g})")
+            if g.bearing_width_mm >= 0.5 * g.width_mm:
+                raise ValueError(f"geometry.bearing_width_mm ({g.bearing_width_mm:g} mm) "
+                                 f"must be below half the diameter ({g.width_mm:g} mm)")
+        if test == "bending":
+            if g.span_mm > g.width_mm - g.bearing_width_mm:
+                raise ValueError(f"geometry.span_mm ({g.span_mm:g} mm) plus a support "
+                                 f"({g.bearing_width_mm:g} mm) does not fit the beam length "
+                                 f"width_mm ({g.width_mm:g} mm)")
+            if g.notch_depth_mm > 0.8 * g.height_mm:
+                raise ValueError(f"geometry.notch_depth_mm ({g.notch_depth_mm:g} mm) must "
+                                 f"leave a ligament: at most 0.8 × height_mm "
+                                 f"({0.8 * g.height_mm:g} mm)")
+            if g.bearing_width_mm > 0.5 * g.span_mm:
+                raise ValueError(f"geometry.bearing_width_mm ({g.bearing_width_mm:g} mm) "
+                                 f"must be at most half the span ({g.span_mm:g} mm)")
+        if test == "biaxial" and self.solver.method == "implicit":
+            raise ValueError("the biaxial test holds its lateral stress with a "
+                             "stress-controlled plate, which only the explicit method "
+                             "supports: use solver.method 'explicit'")
+        return self
 
     @model_validator(mode="after")
     def _check_fit(self) -> "SpecimenSpec":

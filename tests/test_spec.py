@@ -5,7 +5,8 @@ import math
 import pytest
 from pydantic import ValidationError
 
-from mesocrete import SpecimenSpec, preset, preset_names
+from mesocrete import SpecimenSpec, preset
+from mesocrete.presets import PAPER_SPECIMENS
 from mesocrete.spec import MAX_CELLS, UnknownFieldError
 
 
@@ -25,7 +26,7 @@ def test_defaults_and_presets_are_valid():
     assert spec.aggregates.area_fraction == 0.38
     assert sum(c.percent for c in spec.aggregates.grading) == pytest.approx(100)
     sizes = {name: (preset(name).geometry.width_mm, preset(name).geometry.height_mm)
-             for name in preset_names()}
+             for name in PAPER_SPECIMENS}
     assert sizes == {"C1": (100, 200), "C2": (50, 100), "C3": (25, 50), "C4": (25, 75),
                      "C5": (25, 200)}
 

@@ -7,6 +7,7 @@ Deterministic: the same spec gives byte-identical arrays.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -17,7 +18,9 @@ from .cells import polygon_properties
 from .facets import build_facets
 from .mesh import (FACET_AGGREGATE, FACET_INTERFACE, FACET_MORTAR, PHASE_AGGREGATE,
                    PHASE_MORTAR, Mesh)
-from .sampling import sample_nuclei
+from .notch import cut_notch
+from .outline import outline_of
+from .sampling import sample_disc_nuclei, sample_nuclei
 from .voronoi import bounded_voronoi
 
 #: Smallest cell area / mean cell area that the generator guarantees (-). Every cell
@@ -33,12 +36,37 @@ MIN_CELL_AREA_RATIO = 0.4
 AREA_FRACTION_TOLERANCE = 0.02
 
 
+def specimen_shape(spec: SpecimenSpec) -> str:
+    """"disc" for the splitting test, "rectangle" for the others."""
+    return "disc" if spec.loading.test == "splitting" else "rectangle"
+
+
 def build_mesh(spec: SpecimenSpec) -> Mesh:
-    """The bounded Voronoi mesh of `spec` with its aggregates assigned."""
+    """The bounded Voronoi mesh of `spec` with its aggregates assigned (and, for the
+    bending test, its notch cut)."""
     geometry = spec.geometry
-    nuclei, spacing = sample_nuclei(geometry.width_mm, geometry.height_mm,
-                                    geometry.mean_cell_size_mm, geometry.seed)
-    return mesh_from_nuclei(spec, nuclei, spacing)
+    if specimen_shape(spec) == "disc":
+        nuclei, spacing = sample_disc_nuclei(geometry.width_mm, geometry.mean_cell_size_mm,
+                                             geometry.seed)
+    else:
+        nuclei, spacing = sample_nuclei(geometry.width_mm, geometry.height_mm,
+                                        geometry.mean_cell_size_mm, geometry.seed)
+    mesh = mesh_from_nuclei(spec, nuclei, spacing)
+    if spec.loading.test == "bending":
+        mesh = cut_notch(mesh, 0.5 * geometry.width_mm, geometry.notch_depth_mm)
+    return with_plate_drawings(mesh, spec)
+
+
+def with_plate_drawings(mesh: Mesh, spec: SpecimenSpec) -> Mesh:
+    """The mesh with its test's plates recorded for drawing (stats["plates"]), so that a
+    viewer of the stored mesh needs no spec."""
+    from ..mechanics.setups import plate_drawings, setup_of   # geometry does not need it
+
+    try:
+        drawings = plate_drawings(setup_of(spec), mesh)
+    except ValueError:
+        return mesh   # no edge under a plate: build_network reports it
+    return dataclasses.replace(mesh, stats={**mesh.stats, "plates": drawings})
 
 
 def mesh_from_nuclei(spec: SpecimenSpec, nuclei: np.ndarray, spacing: float) -> Mesh:
@@ -49,14 +77,15 @@ def mesh_from_nuclei(spec: SpecimenSpec, nuclei: np.ndarray, spacing: float) -> 
     width, height = geometry.width_mm, geometry.height_mm
     cell_size = geometry.mean_cell_size_mm
 
-    vertices, offsets, cell_vertices = bounded_voronoi(nuclei, width, height, spacing)
+    outline = outline_of(specimen_shape(spec), width, height)
+    vertices, offsets, cell_vertices = bounded_voronoi(nuclei, width, height, spacing, outline)
     area, centroid, polar_moment = polygon_properties(vertices, offsets, cell_vertices, nuclei)
-    facets = build_facets(vertices, offsets, cell_vertices, centroid, width, height)
+    facets = build_facets(vertices, offsets, cell_vertices, centroid, width, height, outline)
     n_cells = len(area)
     on_boundary = np.zeros(n_cells, dtype=bool)
     on_boundary[facets.boundary_cell] = True
 
-    specimen_area = width * height
+    specimen_area = outline.area
     aggregates = spec.aggregates
     if aggregates.enabled:
         placement = place_aggregates(
@@ -79,7 +108,7 @@ def mesh_from_nuclei(spec: SpecimenSpec, nuclei: np.ndarray, spacing: float) -> 
     facet_kind[(first < 0) & (second < 0)] = FACET_MORTAR
     facet_kind[(first >= 0) & (first == second)] = FACET_AGGREGATE
 
-    stats = _placement_stats(spec, area, phase, placement, len(facets.length))
+    stats = _placement_stats(spec, area, phase, placement, len(facets.length), specimen_area)
     return Mesh(
         width=float(width), height=float(height), thickness=float(geometry.thickness_mm),
         vertices=vertices, cell_vertex_offsets=offsets, cell_vertices=cell_vertices,
@@ -94,15 +123,15 @@ def mesh_from_nuclei(spec: SpecimenSpec, nuclei: np.ndarray, spacing: float) -> 
         aggregate_diameter=aggregate_diameter, aggregate_center_cell=aggregate_center_cell,
         stats=stats,
         facet_vertices=facets.vertices, boundary_vertices=facets.boundary_vertices,
+        shape=outline.shape,
     )
 
 
 def _placement_stats(spec: SpecimenSpec, area: np.ndarray, phase: np.ndarray,
-                     placement, n_facets: int) -> dict:
+                     placement, n_facets: int, specimen_area: float) -> dict:
     """The JSON-able placement report stored in Mesh.stats."""
     geometry, aggregates = spec.geometry, spec.aggregates
     width, height = geometry.width_mm, geometry.height_mm
-    specimen_area = width * height
     n_cells = len(area)
     mean_area = specimen_area / n_cells
     target = aggregates.area_fraction if aggregates.enabled else 0.0

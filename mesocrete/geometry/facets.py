@@ -20,7 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .cells import cell_of_reference, next_reference
-from .mesh import SIDE_BOTTOM, SIDE_LEFT, SIDE_RIGHT, SIDE_TOP
+from .mesh import SIDE_BOTTOM, SIDE_RIGHT, SIDE_TOP
+from .outline import Outline, Rectangle
 
 
 @dataclass(frozen=True)
@@ -43,8 +44,10 @@ class Facets:
 
 
 def build_facets(vertices: np.ndarray, offsets: np.ndarray, cell_vertices: np.ndarray,
-                 centroid: np.ndarray, width: float, height: float) -> Facets:
+                 centroid: np.ndarray, width: float, height: float,
+                 outline: Outline | None = None) -> Facets:
     """Facets and boundary edges of a counter-clockwise CSR polygon tessellation."""
+    outline = outline if outline is not None else Rectangle(width, height)
     cell = cell_of_reference(offsets)
     start = cell_vertices
     end = cell_vertices[next_reference(offsets)]
@@ -85,23 +88,22 @@ def build_facets(vertices: np.ndarray, offsets: np.ndarray, cell_vertices: np.nd
     boundary_pair = np.column_stack([start[single], end[single]])
     p = vertices[boundary_pair[:, 0]]
     q = vertices[boundary_pair[:, 1]]
-    side = np.full(len(single), -1, dtype=np.int8)
-    side[(p[:, 1] == 0.0) & (q[:, 1] == 0.0)] = SIDE_BOTTOM
-    side[(p[:, 0] == width) & (q[:, 0] == width)] = SIDE_RIGHT
-    side[(p[:, 1] == height) & (q[:, 1] == height)] = SIDE_TOP
-    side[(p[:, 0] == 0.0) & (q[:, 0] == 0.0)] = SIDE_LEFT
+    side = outline.sides(p, q)
     if (side < 0).any():
         raise RuntimeError(
             f"tessellation: {int((side < 0).sum())} open edges are not on the specimen outline")
     midpoint = 0.5 * (p + q)
-    along = np.where((side == SIDE_BOTTOM) | (side == SIDE_TOP), midpoint[:, 0], midpoint[:, 1])
+    along = outline.along(side, midpoint)
     sort = np.lexsort((along, side))
     boundary_cell, side, p, q = boundary_cell[sort], side[sort], p[sort], q[sort]
     boundary_pair = boundary_pair[sort]
     c = centroid[boundary_cell]
-    boundary_h = np.select(
-        [side == SIDE_BOTTOM, side == SIDE_RIGHT, side == SIDE_TOP],
-        [c[:, 1], width - c[:, 0], height - c[:, 1]], default=c[:, 0])
+    if outline.shape == "rectangle":
+        boundary_h = np.select(
+            [side == SIDE_BOTTOM, side == SIDE_RIGHT, side == SIDE_TOP],
+            [c[:, 1], width - c[:, 0], height - c[:, 1]], default=c[:, 0])
+    else:
+        boundary_h = distance_to_line(c, p, q)
 
     return Facets(
         cells=np.column_stack([cell_1, cell_2]).astype(np.int64),
@@ -118,3 +120,10 @@ def build_facets(vertices: np.ndarray, offsets: np.ndarray, cell_vertices: np.nd
         vertices=np.column_stack([start[ref_1], end[ref_1]]).astype(np.int64),
         boundary_vertices=boundary_pair.astype(np.int64),
     )
+
+
+def distance_to_line(point: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """(n,) distance of each point to the line through p and q (all (n, 2), mm)."""
+    tangent = q - p
+    cross = tangent[:, 0] * (point[:, 1] - p[:, 1]) - tangent[:, 1] * (point[:, 0] - p[:, 0])
+    return np.abs(cross) / np.hypot(tangent[:, 0], tangent[:, 1])

@@ -4,7 +4,8 @@ Struct of arrays with fixed dtypes (STYLE principle 2). Cells are the rigid bodi
 mechanical model; facets are the common edges of neighbouring cells; boundary edges lie on
 the four specimen edges (those on the bottom and top edges touch the loading plates).
 
-Coordinates: x to the right in [0, width], y up in [0, height], mm.
+Coordinates: x to the right in [0, width], y up in [0, height], mm. A disc (splitting
+test) is the one of diameter `width` inscribed in that square.
 """
 
 from __future__ import annotations
@@ -20,7 +21,9 @@ FACET_MORTAR, FACET_AGGREGATE, FACET_INTERFACE = 0, 1, 2
 FACET_KIND_NAMES = ("mortar", "aggregate", "interface")
 
 SIDE_BOTTOM, SIDE_RIGHT, SIDE_TOP, SIDE_LEFT = 0, 1, 2, 3
-SIDE_NAMES = ("bottom", "right", "top", "left")
+#: the outline of a disc (splitting test), and the faces of a notch (bending test)
+SIDE_ROUND, SIDE_NOTCH = 4, 5
+SIDE_NAMES = ("bottom", "right", "top", "left", "round", "notch")
 
 
 @dataclass(frozen=True)
@@ -53,7 +56,8 @@ class Mesh:
 
     # --- boundary edges (on the specimen outline) ---------------------------------------
     boundary_cell: np.ndarray       # (n_edges,) int64: the cell the edge belongs to
-    boundary_side: np.ndarray       # (n_edges,) int8: SIDE_BOTTOM/RIGHT/TOP/LEFT
+    boundary_side: np.ndarray       # (n_edges,) int8: SIDE_BOTTOM/RIGHT/TOP/LEFT, SIDE_ROUND
+                                    #   (disc outline) or SIDE_NOTCH (notch faces)
     boundary_endpoints: np.ndarray  # (n_edges, 2, 2) float64
     boundary_length: np.ndarray     # (n_edges,) float64, mm
     boundary_h: np.ndarray          # (n_edges,) float64: centroid distance to the edge, mm
@@ -73,6 +77,10 @@ class Mesh:
     boundary_vertices: np.ndarray = field(
         default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
     #   (n_edges, 2) int64: vertex indices of boundary_endpoints (same order)
+    #: "rectangle", or "disc" (splitting: the disc of diameter `width` in the square)
+    shape: str = "rectangle"
+    #: (x, depth) of a notch cut from the bottom face (bending), or None
+    notch: tuple[float, float] | None = None
 
     @property
     def n_cells(self) -> int:

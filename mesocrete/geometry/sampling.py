@@ -218,3 +218,27 @@ def calibrate_density(n_seeds: int = 8, size: float = 400.0) -> tuple[float, flo
     matrix = np.array([[a1, p1], [a2, p2]])
     density, edge = np.linalg.solve(matrix, np.array([n1, n2]))
     return float(density), float(edge)
+
+
+def sample_disc_nuclei(diameter: float, cell_size: float, seed: int) -> tuple[np.ndarray, float]:
+    """Nuclei for the disc of diameter `diameter` (mm) inscribed in the square [0, D]²,
+    with mean cell size `cell_size` (mm): the square's sample, kept within R − r/2 of
+    the centre (the same margin as at a straight edge). The clipped sample has no edge
+    excess (its points near the circle are interior points of the square's sample), so
+    the count is DENSITY·π(R − r/2)²/r²."""
+    radius = 0.5 * diameter
+    target = math.pi * radius**2 / cell_size**2
+    lo, hi = 1e-3 * cell_size, 10.0 * cell_size
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        inner = radius - edge_margin(mid, diameter, diameter)
+        if DENSITY * math.pi * inner**2 / mid**2 > target:
+            lo = mid
+        else:
+            hi = mid
+    spacing = 0.5 * (lo + hi)
+    margin = edge_margin(spacing, diameter, diameter)
+    points = poisson_disk(margin, margin, diameter - 2 * margin, diameter - 2 * margin,
+                          spacing, seed)
+    rho = np.hypot(points[:, 0] - radius, points[:, 1] - radius)
+    return points[rho < radius - margin], spacing

@@ -1,4 +1,5 @@
-"""Bounded Voronoi tessellation of the rectangle [0, W] × [0, H] (paper §2.1 steps 3–5).
+"""Bounded Voronoi tessellation of the specimen (paper §2.1 steps 3–5): the rectangle
+[0, W] × [0, H], or the disc of a splitting test (outline.py mirrors across its circle).
 
 The paper closes the boundary cells with a dense row of regular points around the
 specimen (its step 4). Mirroring the nuclei across the four edges gives the same straight
@@ -33,11 +34,10 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import Delaunay, QhullError, cKDTree
 
+from .outline import Outline, Rectangle
+
 #: Nuclei closer than this many spacings r to an edge are mirrored across it.
 MIRROR_BAND = 4.0
-
-#: Vertices closer than this × max(W, H) to an edge line are snapped onto it (-).
-SNAP_TOLERANCE = 1e-9
 
 #: Vertices closer than this × r to each other are merged (-); facets shorter than this
 #: vanish. 1e-6 r is far above Qhull's round-off and far below any physical length.
@@ -45,18 +45,8 @@ MERGE_TOLERANCE = 1e-6
 
 
 def mirror_points(nuclei: np.ndarray, width: float, height: float, band: float) -> np.ndarray:
-    """Mirror images of the nuclei within `band` (mm) of each edge, (n_mirrors, 2) mm."""
-    x, y = nuclei[:, 0], nuclei[:, 1]
-    images = []
-    near = x < band                      # left edge x = 0
-    images.append(np.column_stack([-x[near], y[near]]))
-    near = width - x < band              # right edge x = W
-    images.append(np.column_stack([2.0 * width - x[near], y[near]]))
-    near = y < band                      # bottom edge y = 0
-    images.append(np.column_stack([x[near], -y[near]]))
-    near = height - y < band             # top edge y = H
-    images.append(np.column_stack([x[near], 2.0 * height - y[near]]))
-    return np.concatenate(images)
+    """Mirror images of the nuclei within `band` (mm) of each edge of the rectangle."""
+    return Rectangle(width, height).mirror(nuclei, band)
 
 
 class _OpenCell(Exception):
@@ -75,7 +65,7 @@ def _circumcentres(points: np.ndarray, simplices: np.ndarray) -> np.ndarray:
                                 (b[:, 0] * c2 - c[:, 0] * b2) / d])
 
 
-def _original_regions(nuclei: np.ndarray, width: float, height: float, band: float,
+def _original_regions(nuclei: np.ndarray, outline: Outline, band: float,
                       options: str | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Voronoi vertices (mm), the vertex references of the original cells and the cell of
     each reference (unordered within a cell). Raises _OpenCell when a cell is not closed.
@@ -86,7 +76,7 @@ def _original_regions(nuclei: np.ndarray, width: float, height: float, band: flo
     Co-circular nuclei give repeated circumcentres, merged later with the others.
     """
     n_cells = len(nuclei)
-    mirrors = mirror_points(nuclei, width, height, band)
+    mirrors = outline.mirror(nuclei, band)
     points = np.concatenate([nuclei, mirrors])
     triangulation = Delaunay(points) if options is None else Delaunay(points, qhull_options=options)
     simplices = triangulation.simplices
@@ -104,20 +94,18 @@ def _original_regions(nuclei: np.ndarray, width: float, height: float, band: flo
     used = np.unique(refs)
     vertices = np.full((len(simplices), 2), np.nan)
     vertices[used] = _circumcentres(points, simplices[used])
-    snap = SNAP_TOLERANCE * max(width, height)
-    v = vertices[used]
-    outside = ~((v[:, 0] >= -snap) & (v[:, 0] <= width + snap)
-                & (v[:, 1] >= -snap) & (v[:, 1] <= height + snap))
+    outside = outline.outside(vertices[used])
     if outside.any():
         raise _OpenCell(f"{int(outside.sum())} cell vertices lie outside the specimen")
     return vertices, refs, cell_of_ref
 
 
-def bounded_voronoi(nuclei: np.ndarray, width: float, height: float, spacing: float
+def bounded_voronoi(nuclei: np.ndarray, width: float, height: float, spacing: float,
+                    outline: Outline | None = None
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Voronoi cells of `nuclei` clipped to [0, width] × [0, height].
+    """Voronoi cells of `nuclei` clipped to [0, width] × [0, height] (or to `outline`).
 
-    nuclei: (n_cells, 2) float64, mm, strictly inside the rectangle.
+    nuclei: (n_cells, 2) float64, mm, strictly inside the outline.
     spacing: minimum nucleus spacing r (mm), sets the mirror band and merge tolerance.
 
     Returns (vertices (n_vertices, 2) float64 mm, cell_vertex_offsets (n_cells + 1,)
@@ -125,11 +113,12 @@ def bounded_voronoi(nuclei: np.ndarray, width: float, height: float, spacing: fl
     free of repeated vertices, and sharing vertex indices with its neighbours.
     """
     n_cells = len(nuclei)
+    outline = outline if outline is not None else Rectangle(width, height)
     attempts = ((MIRROR_BAND * spacing, None), (np.inf, None), (np.inf, "QJ Qbb Pp"))
     for band, options in attempts:
         try:
-            all_vertices, refs, cell_of_ref = _original_regions(nuclei, width, height,
-                                                                band, options)
+            all_vertices, refs, cell_of_ref = _original_regions(nuclei, outline, band,
+                                                                options)
             break
         except (_OpenCell, QhullError) as error:
             failure = error
@@ -138,7 +127,6 @@ def bounded_voronoi(nuclei: np.ndarray, width: float, height: float, spacing: fl
 
     used, refs = np.unique(refs, return_inverse=True)
     vertices = all_vertices[used]
-    snap = SNAP_TOLERANCE * max(width, height)
 
     # Merge near-coincident vertices: clusters of the "closer than tolerance" graph.
     pairs = cKDTree(vertices).query_pairs(MERGE_TOLERANCE * spacing, output_type="ndarray")
@@ -156,10 +144,7 @@ def bounded_voronoi(nuclei: np.ndarray, width: float, height: float, spacing: fl
 
     # Snap onto the edge lines (after merging, so a merged vertex stays on its edge).
     vertices = vertices.copy()
-    for column, (low, high) in enumerate(((0.0, width), (0.0, height))):
-        values = vertices[:, column]
-        values[np.abs(values - low) <= snap] = low
-        values[np.abs(values - high) <= snap] = high
+    outline.snap(vertices)
 
     # Counter-clockwise order by angle about the nucleus (inside its convex cell); merged
     # duplicates share an angle, end up adjacent and are dropped.

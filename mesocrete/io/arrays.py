@@ -40,6 +40,9 @@ if TYPE_CHECKING:  # the real classes are imported lazily: reading blobs needs o
 
 #: Mesh fields that are scalars (stored as 0-d float arrays).
 _MESH_SCALARS = ("width", "height", "thickness")
+#: Mesh fields stored as JSON text (not arrays): the placement report, the outline's
+#: shape and the notch (blobs written before 0.4.0 have only stats; the others default).
+_MESH_JSON = ("stats", "shape", "notch")
 #: Frame entries that are scalars, with the Python type each is read back as.
 _FRAME_SCALARS = {"index": int, "strain": float, "stress_mpa": float, "is_peak": bool}
 
@@ -76,8 +79,8 @@ def _mesh_entries(mesh: "Mesh") -> dict[str, Any]:
     entries: dict[str, Any] = {}
     for field in dataclasses.fields(mesh):
         value = getattr(mesh, field.name)
-        if field.name == "stats":
-            entries["stats_json"] = _json_array(value)
+        if field.name in _MESH_JSON:
+            entries[f"{field.name}_json"] = _json_array(value)
         elif field.name in _MESH_SCALARS:
             entries[field.name] = np.float64(value)
         else:
@@ -87,7 +90,11 @@ def _mesh_entries(mesh: "Mesh") -> dict[str, Any]:
 
 def _mesh_from_entries(entries: dict[str, Any]) -> dict[str, Any]:
     mesh = dict(entries)
-    mesh["stats"] = _json_from_array(mesh.pop("stats_json"))
+    for name in _MESH_JSON:
+        if f"{name}_json" in mesh:
+            mesh[name] = _json_from_array(mesh.pop(f"{name}_json"))
+    if mesh.get("notch") is not None:
+        mesh["notch"] = tuple(mesh["notch"])
     for name in _MESH_SCALARS:
         mesh[name] = float(mesh[name])
     return mesh

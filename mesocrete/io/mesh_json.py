@@ -38,13 +38,19 @@ def _round(values: np.ndarray) -> list:
 
 
 def plates(mesh: Mesh) -> list[dict]:
-    """Rectangles (x, y, width, height in mm) of the bottom and top plate, for drawing."""
+    """Rectangles (x, y, width, height in mm) of the test's plates, supports and strips,
+    for drawing, each with its name and role (fixed, driven, servo): as the mesh builder
+    recorded them (stats["plates"]), else the bottom and top plate of compression."""
+    if mesh.stats.get("plates"):
+        return list(mesh.stats["plates"])
     thickness = PLATE_DRAW_HEIGHT * mesh.height
     overhang = PLATE_DRAW_OVERHANG * mesh.width
     x, w = -overhang, mesh.width + 2 * overhang
     return [
-        {"name": "bottom", "x": x, "y": -thickness, "width": w, "height": thickness},
-        {"name": "top", "x": x, "y": mesh.height, "width": w, "height": thickness},
+        {"name": "bottom", "role": "fixed", "x": x, "y": -thickness, "width": w,
+         "height": thickness},
+        {"name": "top", "role": "driven", "x": x, "y": mesh.height, "width": w,
+         "height": thickness},
     ]
 
 
@@ -63,6 +69,8 @@ def _common(mesh: Mesh) -> dict:
         "n_cells": mesh.n_cells,
         "n_facets": mesh.n_facets,
         "n_aggregates": mesh.n_aggregates,
+        "shape": mesh.shape,
+        "notch": list(mesh.notch) if mesh.notch is not None else None,
         "plates": plates(mesh),
         "stats": mesh.stats,
     }

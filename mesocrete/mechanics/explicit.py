@@ -1,6 +1,6 @@
 """Explicit solution of one load increment: dynamic relaxation (paper §4 step 7).
 
-The top plate is ramped down over enough central-difference steps that the loading stays
+The driven plates are ramped (compression: the top plate down) over enough central-difference steps that the loading stays
 quasi-static, then held while the bodies relax (local damping) until the out-of-balance
 forces and moments fall below solver.tolerance × the plate reaction (after the peak, the
 peak reaction). The arithmetic is in kernels.py; this module decides and checks.
@@ -58,8 +58,8 @@ def relax(network: Network, state: SolverState, timestep: TimeStep, *, max_steps
     numba.set_num_threads(solver_threads(network, threads))
     try:
         return kernels.relax(
-            max_steps, ramp_steps, plate_step, n.top_plate, tolerance, reaction_floor,
-            check_every,
+            max_steps, ramp_steps, plate_step, n.driven, n.drive, n.servo_body,
+            n.servo_direction, n.servo_ratio, tolerance, reaction_floor, check_every,
             energy_limit_factor,
             n.body_a, n.body_b, n.lever_a, n.lever_b, n.normal, n.kn, n.ks, n.law,
             n.tensile_force, n.yield_deformation, n.cohesion, n.tan_friction, n.tan_residual,
@@ -113,7 +113,7 @@ class ExplicitMethod:
         self.total_steps = 0
 
     def advance(self, plate_step: float, reaction_floor: float) -> IncrementOutcome:
-        """Ramp the top plate down by plate_step (mm), then relax."""
+        """Ramp the driven plates by plate_step (mm) of control, then relax."""
         ramp_steps = max(1, math.ceil(plate_step / self.plate_step_max))
         # The criterion is relative to the peak reaction reached so far (the floor), not
         # the present one: every point of the curve then settles to the same absolute
@@ -140,8 +140,8 @@ class ExplicitMethod:
         work of the jump is booked trapezoidally, as the springs' work of the first step.
         """
         s = self.state
-        top = self.network.top_plate
-        s.external_work[0] += 0.5 * (s.body_force[top, 1] + reaction) * plate_step
+        s.external_work[0] += 0.5 * (self.network.control_reaction(s.body_force)
+                                     + reaction) * plate_step
         s.displacement[:] = displacement
         s.velocity[:] = 0.0
         s.kinetic[:] = 0.0

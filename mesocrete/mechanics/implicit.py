@@ -166,12 +166,11 @@ class ImplicitMethod:
 
     # --- one increment -----------------------------------------------------------------
     def advance(self, plate_step: float, reaction_floor: float) -> IncrementOutcome:
-        """Move the top plate down by plate_step (mm) and solve for equilibrium."""
+        """Move the driven plates by plate_step (mm) of control and solve for equilibrium."""
         n, s = self.network, self.state
-        top = n.top_plate
         start = s.displacement.copy()
         trial = start.copy()
-        trial[top, 1] -= plate_step
+        trial[n.driven] += plate_step * n.drive
         if self.previous_step is not None and self.previous_plate_step > 0:
             trial[: n.n_cells] += (plate_step / self.previous_plate_step) * self.previous_step
         self._work = _Work()
@@ -179,7 +178,8 @@ class ImplicitMethod:
         self._plate_step = plate_step
         self._external = None
         residual = self._evaluate_counted(trial, want_tangent=True)
-        self._external = abs(0.5 * (s.body_force[top, 1] + self.body_force[top, 1]) * plate_step)
+        self._external = abs(0.5 * (n.control_reaction(s.body_force)
+                                     + n.control_reaction(self.body_force)) * plate_step)
         converged, trial, residual = self._newton(trial, residual)
         w = self._work
         if converged:
@@ -199,7 +199,7 @@ class ImplicitMethod:
 
     def _converged(self, residual: np.ndarray, correction_energy: float,
                    displacement: np.ndarray | None = None) -> bool:
-        reaction = self.body_force[self.network.top_plate, 1]
+        reaction = self.network.control_reaction(self.body_force)
         scale = max(abs(reaction), self._floor, 1e-300)
         self._work.ratio = self._norm(residual) / scale
         if displacement is not None and self._work.ratio < self._work.best_ratio:
@@ -270,8 +270,8 @@ class ImplicitMethod:
 
     def _commit(self, displacement: np.ndarray, start: np.ndarray, plate_step: float) -> None:
         n, s, t = self.network, self.state, self.trial
-        top = n.top_plate
-        s.external_work[0] += 0.5 * (s.body_force[top, 1] + self.body_force[top, 1]) * plate_step
+        s.external_work[0] += 0.5 * (n.control_reaction(s.body_force)
+                                     + n.control_reaction(self.body_force)) * plate_step
         trapezoid = np.zeros(n.n_springs)
         path = np.zeros(n.n_springs)
         ik.trapezoid_work(s.delta_n, s.delta_s, s.force_n, s.force_s, s.plastic_n,

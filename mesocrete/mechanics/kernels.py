@@ -7,9 +7,10 @@ One step (central differences with local non-viscous damping):
   2. `gather_and_integrate` (parallel over bodies): each body sums its edges in a fixed
      (CSR) order — so results are bitwise identical on any thread count — then damps,
      updates velocity and displacement, and writes its own energy and residual terms.
-  3. `relax` (serial driver) moves the top plate, calls 1 and 2, accumulates the plate's
-     work and checks convergence, NaN and energy blow-up every few steps. Sums over
-     bodies are serial loops in index order (deterministic).
+  3. `relax` (serial driver) moves the driven plates, calls 1 and 2, moves the servo
+     plate (biaxial), accumulates the plates' work and checks convergence, NaN and energy
+     blow-up every few steps. Sums over bodies are serial loops in index order
+     (deterministic).
 
 Sign conventions: a spring's force F (tension > 0 along its normal a→b) pulls body a by
 +F and body b by −F. Energies in N·mm.
@@ -180,9 +181,45 @@ def _serial_sum(values, free):
     return total
 
 
+@njit(cache=True, inline="always")
+def control_reaction(body_force, driven, drive):
+    """R = −Σ drive·(force of the springs on each driven plate): the force that does work
+    on the control displacement (compression: the top plate's reaction, exactly)."""
+    total = 0.0
+    for k in range(len(driven)):
+        b = driven[k]
+        total -= (drive[k, 0] * body_force[b, 0] + drive[k, 1] * body_force[b, 1]
+                  + drive[k, 2] * body_force[b, 2])
+    return total
+
+
+@njit(cache=True, inline="always")
+def servo_step(body, direction, ratio, reaction, mass, damping, dt, displacement, velocity,
+               body_force, residual_sq, damping_work, kinetic, external_work):
+    """Move the force-controlled plate along `direction` under ratio·R plus the springs'
+    force on it, damped like a cell (its velocity along direction in velocity[body, 0])."""
+    applied = ratio * reaction
+    f = (direction[0] * body_force[body, 0] + direction[1] * body_force[body, 1]
+         + direction[2] * body_force[body, 2]) + applied
+    residual_sq[body] = f * f
+    v_old = velocity[body, 0]
+    f_damp = 0.0
+    if v_old > 0.0:
+        f_damp = -damping * abs(f)
+    elif v_old < 0.0:
+        f_damp = damping * abs(f)
+    v_new = v_old + dt * (f + f_damp) / mass
+    velocity[body, 0] = v_new
+    for c in range(3):
+        displacement[body, c] += v_new * dt * direction[c]
+    external_work[0] += applied * v_new * dt
+    damping_work[body] -= f_damp * 0.5 * (v_old + v_new) * dt
+    kinetic[body] = 0.5 * mass * v_new * v_new
+
+
 @njit(cache=True)
-def relax(max_steps, ramp_steps, plate_step, top, tolerance, reaction_floor, check_every,
-          energy_limit_factor,
+def relax(max_steps, ramp_steps, plate_step, driven, drive, servo, servo_direction,
+          servo_ratio, tolerance, reaction_floor, check_every, energy_limit_factor,
           # network
           body_a, body_b, lever_a, lever_b, normal, kn, ks, law, tensile_force,
           yield_deformation, cohesion, tan_friction, tan_residual, crack_width_max, slip_max,
@@ -191,9 +228,11 @@ def relax(max_steps, ramp_steps, plate_step, top, tolerance, reaction_floor, che
           displacement, velocity, body_force, opening, plastic_n, plastic_s, failed,
           force_n, force_s, delta_n, delta_s, edge_force, spring_work,
           residual_sq, damping_work, kinetic, external_work, active):
-    """Move the top plate down by plate_step per step for ramp_steps steps, then hold it
-    and relax until the out-of-balance norm ≤ tolerance · max(|plate reaction|,
-    reaction_floor) (the solver passes the peak reaction reached so far as the floor).
+    """Move the driven plates by plate_step·drive per step for ramp_steps steps, then
+    hold them and relax until the out-of-balance norm ≤ tolerance · max(|control
+    reaction|, reaction_floor) (the solver passes the peak reaction reached so far as the
+    floor). servo ≥ 0: that plate is pushed along servo_direction with servo_ratio·R and
+    moves as a free body (its mass mass[servo, 0]); its out-of-balance force counts.
 
     skip_balanced (paper §4 step 7): at every check, a free body whose own out-of-balance
     force is below tolerance·scale/(3·sqrt(n_free)), scale being the criterion's reaction
@@ -215,9 +254,11 @@ def relax(max_steps, ramp_steps, plate_step, top, tolerance, reaction_floor, che
         active[i] = 1
     for step in range(max_steps):
         moving = step < ramp_steps
-        reaction_before = body_force[top, 1]
+        reaction_before = control_reaction(body_force, driven, drive)
         if moving:
-            displacement[top, 1] -= plate_step
+            for k in range(len(driven)):
+                for c in range(3):
+                    displacement[driven[k], c] += plate_step * drive[k, c]
         spring_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks, law,
                       tensile_force, yield_deformation, cohesion, tan_friction,
                       tan_residual, crack_width_max, slip_max, active, opening, plastic_n,
@@ -226,19 +267,28 @@ def relax(max_steps, ramp_steps, plate_step, top, tolerance, reaction_floor, che
         gather_and_integrate(edge_force, offsets, edge_index, is_b, free, active, mass, lever,
                              damping, dt, displacement, velocity, body_force, residual_sq,
                              damping_work, kinetic)
+        reaction = control_reaction(body_force, driven, drive)
         if moving:
-            # The loading agent holds the plate against the springs' reaction R:
-            # its work is −R·Δu, with Δu = −plate_step (downwards).
-            external_work[0] += 0.5 * (reaction_before + body_force[top, 1]) * plate_step
+            # The loading agent holds the plates against the springs' reaction R: its
+            # work is R·Δc.
+            external_work[0] += 0.5 * (reaction_before + reaction) * plate_step
+        if servo >= 0:
+            servo_step(servo, servo_direction, servo_ratio, reaction, mass[servo, 0],
+                       damping, dt, displacement, velocity, body_force, residual_sq,
+                       damping_work, kinetic, external_work)
         steps = step + 1
         if steps % check_every == 0 or steps == ramp_steps or steps == max_steps:
-            residual = np.sqrt(_serial_sum(residual_sq, free))
+            residual_total = _serial_sum(residual_sq, free)
             energy = _serial_sum(kinetic, free)
+            if servo >= 0:
+                residual_total += residual_sq[servo]
+                energy += kinetic[servo]
+            residual = np.sqrt(residual_total)
             if not (np.isfinite(residual) and np.isfinite(energy)):
                 return steps, STATUS_NOT_FINITE, ratio
             if energy > energy_limit_factor * external_work[0] + 1e-300 and steps > 2 * check_every:
                 return steps, STATUS_ENERGY_GROWTH, ratio
-            scale = max(abs(body_force[top, 1]), reaction_floor)
+            scale = max(abs(reaction), reaction_floor)
             ratio = residual / scale if scale > 0.0 else residual
             if steps >= ramp_steps and ratio <= tolerance:
                 status = STATUS_CONVERGED

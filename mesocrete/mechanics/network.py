@@ -1,11 +1,11 @@
 """The rigid-body-spring network built from a Mesh and a SpecimenSpec (paper §3).
 
-Bodies: every cell (u, v, θ at its centroid), then the bottom plate (fixed) and the top
-plate (moved down by the loading). Springs: each facet carries two integration points at
+Bodies: every cell (u, v, θ at its centroid), then the rigid plates of the test
+(`setups.py`: for compression the bottom plate, fixed, and the top plate, moved down). Springs: each facet carries two integration points at
 the Gauss points ±b/(2√3) of the edge, each with half the facet's stiffness and strength,
 so a facet resists relative rotation exactly as springs distributed along it would
-(k·b²/12) and can crack in part. Boundary edges on the bottom and top edges carry the
-plate contacts, with the same two points.
+(k·b²/12) and can crack in part. Boundary edges under a plate carry its contacts, with
+the same two points.
 
 Stiffness (paper eq. 1) as two half-springs in series, one in each body's material:
     1/kn = [h1(1−ν1²)/E1 + h2(1−ν2²)/E2] / (b·t)
@@ -18,20 +18,14 @@ depth in the plate's modulus.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..geometry.mesh import (
-    FACET_AGGREGATE,
-    FACET_INTERFACE,
-    PHASE_AGGREGATE,
-    SIDE_BOTTOM,
-    SIDE_TOP,
-    Mesh,
-)
+from ..geometry.mesh import FACET_AGGREGATE, FACET_INTERFACE, PHASE_AGGREGATE, Mesh
 from ..spec import SpecimenSpec
-from .laws import LAW_CONTACT_BONDED, LAW_CONTACT_FRICTION, LAW_ELASTIC, LAW_SOFTENING, tan_deg
+from .laws import LAW_ELASTIC, LAW_SOFTENING, tan_deg
+from .setups import ROLE_DRIVEN, ROLE_SERVO, plate_edges, setup_of
 
 GAUSS_OFFSET = 0.5 / np.sqrt(3.0)  # integration points at ±b/(2√3) from the midpoint
 PLATE_POISSON = 0.3
@@ -39,8 +33,8 @@ PLATE_POISSON = 0.3
 
 @dataclass(frozen=True)
 class Network:
-    """Struct of arrays. n_bodies = n_cells + 2; body n_cells is the bottom plate, n_cells+1
-    the top plate. Edge e (a facet, or a plate contact) joins body_a[e] and body_b[e] and
+    """Struct of arrays. n_bodies = n_cells + n_plates; body n_cells + k is plate k of the
+    test's setup (compression: bottom, top). Edge e (a facet, or a plate contact) joins body_a[e] and body_b[e] and
     carries integration points 2e and 2e+1 ("springs": a normal and a shear spring each).
     Stiffness and strength are per edge (both points carry half of the edge's)."""
 
@@ -76,6 +70,17 @@ class Network:
     body_edge_index: np.ndarray    # (n_refs,) int64
     body_edge_is_b: np.ndarray     # (n_refs,) bool: the body is side b of that edge
 
+    # --- loading (setups.py) ---
+    driven: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    #   (n_driven,) int64: the plates the control displacement moves
+    drive: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    #   (n_driven, 3): their (u, v, θ) per unit control displacement
+    servo_body: int = -1           # the force-controlled plate (biaxial), −1 for none
+    servo_direction: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    #   (3,) the direction it is pushed in; the force is servo_ratio × control reaction
+    servo_ratio: float = 0.0
+    plate_names: tuple[str, ...] = ()
+
     @property
     def n_bodies(self) -> int:
         return len(self.free)
@@ -90,12 +95,14 @@ class Network:
         return 2 * len(self.kn)
 
     @property
-    def bottom_plate(self) -> int:
-        return self.n_cells
-
-    @property
     def top_plate(self) -> int:
-        return self.n_cells + 1
+        """The (first) driven plate: compression's and tension's top plate."""
+        return int(self.driven[0])
+
+    def control_reaction(self, body_force: np.ndarray) -> float:
+        """R = −Σ drive·(force of the springs on each driven plate): the force doing
+        work on the control displacement (compression: the top plate's reaction)."""
+        return float(-np.sum(self.drive * body_force[self.driven]))
 
     def per_spring(self, values: np.ndarray) -> np.ndarray:
         """Repeat a per-edge array for the two integration points of each edge."""
@@ -129,7 +136,8 @@ def build_network(mesh: Mesh, spec: SpecimenSpec) -> Network:
     m = spec.materials
     t = mesh.thickness
     n_cells = mesh.n_cells
-    bottom, top = n_cells, n_cells + 1
+    setup = setup_of(spec)
+    n_plates = len(setup.plates)
     modulus, poisson = _cell_materials(mesh, spec)
 
     # ---- facet springs ----------------------------------------------------------------
@@ -147,16 +155,18 @@ def build_network(mesh: Mesh, spec: SpecimenSpec) -> Network:
     facet_law = np.where(kind == FACET_AGGREGATE, LAW_ELASTIC, LAW_SOFTENING).astype(np.int8)
 
     # ---- plate contacts ---------------------------------------------------------------
-    on_plate = (mesh.boundary_side == SIDE_BOTTOM) | (mesh.boundary_side == SIDE_TOP)
+    plate_of_edge = plate_edges(setup, mesh)
+    on_plate = plate_of_edge >= 0
+    contact_plate = plate_of_edge[on_plate]
     contact_cell = mesh.boundary_cell[on_plate]
-    contact_side = mesh.boundary_side[on_plate]
     contact_h = mesh.boundary_h[on_plate]
     kn_c, ks_c = _series_stiffness(
         mesh.boundary_length[on_plate], t, contact_h, modulus[contact_cell],
         poisson[contact_cell], contact_h, spec.plates.elastic_modulus_mpa, PLATE_POISSON)
-    plate = np.where(contact_side == SIDE_TOP, top, bottom)
-    contact_law = LAW_CONTACT_BONDED if spec.plates.restraint == "bonded" else LAW_CONTACT_FRICTION
-    contact_normal = np.where((contact_side == SIDE_TOP)[:, None], [0.0, 1.0], [0.0, -1.0])
+    plate = n_cells + contact_plate
+    contact_law = np.array([p.law for p in setup.plates], np.int8)[contact_plate]
+    contact_normal = np.array([p.normal for p in setup.plates], np.float64)[contact_plate]
+    contact_mu = np.array([p.friction for p in setup.plates], np.float64)[contact_plate]
 
     # ---- both kinds: per edge, then two integration points per edge -----------------
     n_facets = mesh.n_facets
@@ -168,31 +178,45 @@ def build_network(mesh: Mesh, spec: SpecimenSpec) -> Network:
     normal = np.concatenate([mesh.facet_normal, contact_normal])
     kn = 0.5 * np.concatenate([kn_f, kn_c])
     ks = 0.5 * np.concatenate([ks_f, ks_c])
-    law = np.concatenate([facet_law, np.full(n_contacts, contact_law, np.int8)])
+    law = np.concatenate([facet_law, contact_law])
     zeros_c = np.zeros(n_contacts)
     tensile_force = np.concatenate([f_t * strength * half_area, zeros_c])
     yield_deformation = np.concatenate([m.compressive_strain_factor * (h1 + h2), zeros_c])
     cohesion = np.concatenate([m.cohesion_factor * f_t * strength * half_area, zeros_c])
     tan_friction = np.concatenate([np.full(n_facets, tan_deg(m.friction_angle_deg)),
-                                   np.full(n_contacts, spec.plates.friction_coefficient)])
+                                   contact_mu])
     tan_residual = np.concatenate([np.full(n_facets, tan_deg(m.residual_friction_angle_deg)),
-                                   np.full(n_contacts, spec.plates.friction_coefficient)])
+                                   contact_mu])
 
     # ---- bodies -----------------------------------------------------------------------
-    centroid = np.vstack([mesh.centroid, [[mesh.width / 2, 0.0], [mesh.width / 2, mesh.height]]])
-    lever = np.concatenate([np.sqrt(mesh.area), [mesh.width, mesh.width]])
+    # a plate's reference point: the middle of its contact edges' extent; its lever (for
+    # comparing moments with forces) that extent's width
+    plate_centroid = np.zeros((n_plates, 2))
+    plate_lever = np.zeros(n_plates)
+    for k in range(n_plates):
+        ends = mesh.boundary_endpoints[plate_of_edge == k].reshape(-1, 2)
+        lo, hi = ends.min(axis=0), ends.max(axis=0)
+        plate_centroid[k] = 0.5 * (lo + hi)
+        plate_lever[k] = max(float(np.max(hi - lo)), 1e-9)
+        if setup.plates[k].normal[1] != 0.0:   # a plate above or below: on its edge line
+            plate_centroid[k, 1] = (hi[1] if setup.plates[k].normal[1] > 0 else lo[1])
+    centroid = np.vstack([mesh.centroid, plate_centroid])
+    lever = np.concatenate([np.sqrt(mesh.area), plate_lever])
     density = m.density_kg_m3 * 1e-12  # kg/m³ -> t/mm³ (N·s²/mm per mm³)
     mass = density * mesh.area * t
     inertia = density * mesh.polar_moment * t
-    real_mass = np.zeros((n_cells + 2, 3))
+    n_bodies = n_cells + n_plates
+    real_mass = np.zeros((n_bodies, 3))
     real_mass[:n_cells] = np.column_stack([mass, mass, inertia])
     real_mass[n_cells:] = np.inf
-    free = np.ones(n_cells + 2, bool)
+    free = np.ones(n_bodies, bool)
     free[n_cells:] = False
 
     lever_a = point - centroid[np.repeat(body_a, 2)]
     lever_b = point - centroid[np.repeat(body_b, 2)]
-    offsets, index, is_b = _body_edge_csr(body_a, body_b, n_cells + 2)
+    offsets, index, is_b = _body_edge_csr(body_a, body_b, n_bodies)
+    driven = setup.index(ROLE_DRIVEN)
+    servo = setup.index(ROLE_SERVO)
 
     return Network(
         n_cells=n_cells, n_facets=n_facets, centroid=centroid, lever=lever,
@@ -202,7 +226,14 @@ def build_network(mesh: Mesh, spec: SpecimenSpec) -> Network:
         tan_residual=tan_residual, crack_width_max=m.crack_width_max_mm,
         slip_max=m.shear_slip_max_mm, point=point,
         lever_a=lever_a, lever_b=lever_b, body_edge_offsets=offsets,
-        body_edge_index=index, body_edge_is_b=is_b)
+        body_edge_index=index, body_edge_is_b=is_b,
+        driven=(n_cells + np.array(driven, np.int64)),
+        drive=np.array([setup.plates[k].drive for k in driven], np.float64).reshape(-1, 3),
+        servo_body=n_cells + servo[0] if servo else -1,
+        servo_direction=(np.array(setup.plates[servo[0]].drive, np.float64) if servo
+                         else np.zeros(3)),
+        servo_ratio=setup.servo_ratio,
+        plate_names=tuple(p.name for p in setup.plates))
 
 
 def _body_edge_csr(body_a, body_b, n_bodies):

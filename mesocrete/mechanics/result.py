@@ -12,11 +12,19 @@ import numpy as np
 from ..geometry.mesh import Mesh
 from ..spec import SpecimenSpec
 
-#: Columns of SimulationResult.curve, one row per converged load increment (units).
+#: Columns of SimulationResult.curve, one row per converged load increment (units); a run
+#: has those of `curve_columns(test)`. Stress and strain are the test's nominal ones
+#: (mechanics/setups.py): compression positive in compression and biaxial, tension
+#: positive in tension, splitting 2P/(πDt), bending the net-section flexural stress.
 CURVE_COLUMNS = {
-    "strain": "-",                 # plate displacement / height, compression positive
-    "stress_mpa": "MPa",           # plate reaction / (width · thickness), compression positive
+    "strain": "-",                 # control displacement / height (splitting: / diameter)
+    "stress_mpa": "MPa",           # the test's nominal stress from the control reaction
+    "force_n": "N",                # control reaction: the force on the driven plate(s)
+    "displacement_mm": "mm",       # control displacement (bending: midspan deflection)
     "lateral_strain": "-",         # mid-height widening / width, expansion positive
+    "volumetric_strain": "-",      # lateral − axial strain (2D), compaction negative
+    "cmod_mm": "mm",               # bending: crack-mouth opening at the notch
+    "lateral_stress_mpa": "MPa",   # biaxial: the lateral plate's stress σ2
     "external_work": "N·mm",       # work of the top plate on the specimen
     "elastic_energy": "N·mm",      # energy stored in the springs
     "dissipated_energy": "N·mm",   # cracking and plasticity (spring work − stored energy)
@@ -25,6 +33,23 @@ CURVE_COLUMNS = {
     "n_cracked": "-",              # integration points past their tensile or shear strength
     "iterations": "-",             # relaxation steps spent in this increment
 }
+
+
+#: Columns only some tests have.
+_TEST_COLUMNS = {
+    "compression": ("lateral_strain", "volumetric_strain"),
+    "tension": ("lateral_strain",),
+    "splitting": (),
+    "bending": ("cmod_mm",),
+    "biaxial": ("lateral_strain", "volumetric_strain", "lateral_stress_mpa"),
+}
+
+
+def curve_columns(test: str) -> list[str]:
+    """The curve columns a run of `test` has, in CURVE_COLUMNS order."""
+    optional = {name for columns in _TEST_COLUMNS.values() for name in columns}
+    own = set(_TEST_COLUMNS[test])
+    return [name for name in CURVE_COLUMNS if name not in optional or name in own]
 
 
 @dataclass

@@ -28,7 +28,8 @@ from .explicit import ExplicitMethod, solver_threads
 from .implicit import ImplicitMethod
 from .laws import LAW_SOFTENING
 from .network import Network
-from .result import CURVE_COLUMNS, Frame
+from .result import Frame, curve_columns
+from .setups import Setup, cmod_cells, setup_of
 from .state import IncrementOutcome, SolverError, SolverState
 from .stiffness import TimeStep
 from .stop_rule import MODULUS_INCREMENTS, StopRule
@@ -172,7 +173,9 @@ def _solve(mesh, network, spec, on_progress) -> SolveOutput:
         method = ImplicitMethod(network, spec, state)
     else:
         method = explicit = ExplicitMethod(network, spec, state)
-    height, area = mesh.height, mesh.width * mesh.thickness
+    setup = setup_of(spec)
+    measure = _Measures(mesh, network, setup)
+    height, area = setup.strain_length, measure.stress_area
     left, right = _lateral_cells(mesh)
     n_softening_springs = 2 * int((network.law == LAW_SOFTENING).sum())
 
@@ -220,14 +223,18 @@ def _solve(mesh, network, spec, on_progress) -> SolveOutput:
         if not outcome.converged:
             counters.unconverged += 1
         ratio = outcome.residual_ratio
-        strain = -state.displacement[network.top_plate, 1] / height
-        stress = state.body_force[network.top_plate, 1] / area
+        control = float(np.dot(network.drive[0], state.displacement[network.driven[0]]))
+        reaction = network.control_reaction(state.body_force)
+        strain = control / height
+        stress = reaction / area
         cracked = int(np.count_nonzero(state.failed))
         lateral = 0.0
         if len(left) and len(right):
             lateral = float(state.displacement[right, 0].mean()
                             - state.displacement[left, 0].mean()) / mesh.width
-        rows.append({"strain": strain, "stress_mpa": stress, "lateral_strain": lateral,
+        rows.append({"strain": strain, "stress_mpa": stress, "force_n": reaction,
+                     "displacement_mm": control, "lateral_strain": lateral,
+                     "volumetric_strain": lateral - strain, **measure.extra(state),
                      **state.energies(), "n_cracked": cracked,
                      "iterations": outcome.iterations})
 
@@ -278,7 +285,7 @@ def _solve(mesh, network, spec, on_progress) -> SolveOutput:
     loop_time = time.perf_counter() - started
     curve = {name: np.array([r[name] for r in rows],
                             dtype=np.int64 if name in ("n_cracked", "iterations") else np.float64)
-             for name in CURVE_COLUMNS}
+             for name in curve_columns(setup.test)}
     if counters.unconverged:
         warnings.append(f"{counters.unconverged} of {len(rows)} increments reached "
                         "max_iterations before the out-of-balance criterion")
@@ -298,6 +305,34 @@ def _solve(mesh, network, spec, on_progress) -> SolveOutput:
                        timestep=explicit.timestep if explicit is not None else None,
                        unconverged_increments=counters.unconverged, warnings=warnings,
                        method=solver.method, solver_stats=stats)
+
+
+class _Measures:
+    """What the curve measures beyond the control: the nominal stress's area, the
+    bending test's CMOD, the biaxial test's lateral stress."""
+
+    def __init__(self, mesh: Mesh, network: Network, setup: Setup):
+        self.network = network
+        # nominal stress = R / stress_area (a division, as compression always had it)
+        self.stress_area = 1.0 / setup.stress_factor
+        if setup.test in ("compression", "tension", "biaxial"):
+            self.stress_area = mesh.width * mesh.thickness
+        self.cmod = cmod_cells(mesh) if setup.test == "bending" else None
+        self.lateral_area = mesh.height * mesh.thickness
+
+    def extra(self, state: SolverState) -> dict:
+        n, extra = self.network, {}
+        if self.cmod is not None:
+            left, right, x = self.cmod
+            u = state.displacement
+            # x-displacement of each cell's point (x, 0): u − θ·(0 − y_c)
+            ux_left = u[left, 0] + u[left, 2] * n.centroid[left, 1]
+            ux_right = u[right, 0] + u[right, 2] * n.centroid[right, 1]
+            extra["cmod_mm"] = float(ux_right - ux_left)
+        if n.servo_body >= 0:
+            pushed = -float(np.dot(n.servo_direction, state.body_force[n.servo_body]))
+            extra["lateral_stress_mpa"] = pushed / self.lateral_area
+        return extra
 
 
 def _progress_fraction(stop: StopRule, strain: float, stress: float) -> float:

@@ -68,6 +68,13 @@ def free_dofs(network: Network) -> np.ndarray:
     return (3 * np.flatnonzero(network.free)[:, None] + np.arange(3)).ravel()
 
 
+def servo_dof(network: Network) -> int | None:
+    """The DOF the servo plate moves along (biaxial's lateral plate), None without one."""
+    if network.servo_body < 0:
+        return None
+    return 3 * network.servo_body + int(np.argmax(np.abs(network.servo_direction)))
+
+
 @dataclass(frozen=True)
 class TimeStep:
     dt: float              # time step used (s, or pseudo-time with mass scaling)
@@ -99,6 +106,11 @@ def stable_time_step(network: Network, spec: SpecimenSpec,
     if stiffness is None:
         stiffness = assemble_stiffness(network)
     dofs = free_dofs(network)
+    servo = servo_dof(network)
+    if servo is not None:
+        # the servo plate moves like a body: its DOF is in the bound (and in the rows of
+        # the cells it touches); the kernel reads its mass from column 0
+        dofs = np.append(dofs, servo)
     row_sum = np.asarray(abs(stiffness[dofs][:, dofs]).sum(axis=1)).ravel()
     row_sum = np.maximum(row_sum, np.finfo(float).tiny) * (1.0 + spec.solver.damping)
     mass = np.full((network.n_bodies, 3), np.inf)
@@ -106,9 +118,15 @@ def stable_time_step(network: Network, spec: SpecimenSpec,
         mass.reshape(-1)[dofs] = row_sum / 4.0
         limit = 1.0
     else:
-        real = network.real_mass.reshape(-1)[dofs]
-        mass.reshape(-1)[dofs] = real
-        limit = float(np.min(2.0 * np.sqrt(real / row_sum)))
+        cells = dofs if servo is None else dofs[:-1]
+        real = network.real_mass.reshape(-1)[cells]
+        mass.reshape(-1)[cells] = real
+        limit = float(np.min(2.0 * np.sqrt(real / row_sum[: len(cells)])))
+        if servo is not None:
+            # the loading device has no real mass: the one stable at this step
+            mass.reshape(-1)[servo] = row_sum[-1] * limit**2 / 4.0
+    if servo is not None:
+        mass[network.servo_body, 0] = mass.reshape(-1)[servo]
     safety = spec.solver.time_step_safety
     if safety > 1.0:
         raise UnstableTimeStepError(

@@ -241,11 +241,11 @@ def test_voronoi_fallbacks_give_the_same_kind_of_tessellation(monkeypatch, faili
     real = voronoi._original_regions
     calls = []
 
-    def failing_first(nuclei, width, height, band, options):
+    def failing_first(nuclei, outline, band, options):
         calls.append(options)
         if len(calls) <= failing:
             raise voronoi._OpenCell("forced")
-        return real(nuclei, width, height, band, options)
+        return real(nuclei, outline, band, options)
 
     monkeypatch.setattr(voronoi, "_original_regions", failing_first)
     nuclei, spacing = sample_nuclei(25.0, 50.0, 2.0, seed=0)

@@ -1,0 +1,146 @@
+"""Each lab test fails the way the real test does, and keeps its energy balance
+(issue 15): tension one crack across the section, splitting a crack along the loaded
+diameter, bending a crack from the notch tip, biaxial confinement delaying cracking."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+
+from mesocrete.cracks import CRACK_THRESHOLD_MM
+from mesocrete.simulation import simulate
+
+from .conftest import small_spec
+
+#: Loading of the small specimens: increments scaled to each test's strain at peak.
+LOADING = {
+    "tension": {"strain_increment": 2e-6, "min_strain_increment": 2e-7, "max_strain": 2e-3},
+    "splitting": {"strain_increment": 1e-5, "min_strain_increment": 1e-6, "max_strain": 4e-3},
+    "bending": {"strain_increment": 5e-6, "min_strain_increment": 5e-7, "max_strain": 4e-3,
+                "stop_stress_fraction": 0.1},
+    "biaxial": {"max_strain": 0.012},
+    "compression": {},
+}
+
+
+def run(test: str, **loading):
+    spec = small_spec(test, loading={**LOADING[test], "n_frames": 10, **loading})
+    return simulate(spec)
+
+
+def pieces(mesh, crack_width, threshold=CRACK_THRESHOLD_MM):
+    """Component label of every cell once the open cracks (wider than threshold) are cut."""
+    intact = crack_width <= threshold
+    a, b = mesh.facet_cells[intact, 0], mesh.facet_cells[intact, 1]
+    graph = sp.coo_matrix((np.ones(len(a)), (a, b)), shape=(mesh.n_cells, mesh.n_cells))
+    return connected_components(graph, directed=False)[1]
+
+
+def cells_under(mesh, side, x_range=None):
+    edges = mesh.boundary_side == side
+    if x_range is not None:
+        x = mesh.boundary_endpoints[:, :, 0].mean(axis=1)
+        edges &= (x >= x_range[0]) & (x <= x_range[1])
+    return np.unique(mesh.boundary_cell[edges])
+
+
+def open_facets(result):
+    width = result.frames[-1].crack_width
+    return np.flatnonzero(width > CRACK_THRESHOLD_MM), width
+
+
+def check_energy(result):
+    s = result.summary
+    assert s["energy_balance_error"] < 1e-3
+    energy = s["energy"]
+    assert energy["dissipated_energy"] > 0 and energy["external_work"] > 0
+    assert min(energy.values()) >= -1e-9 * energy["external_work"]
+
+
+@pytest.fixture(scope="module")
+def tension():
+    return run("tension")
+
+
+def test_tension_one_crack_across_the_section(tension):
+    result, mesh = tension, tension.mesh
+    s = result.summary
+    # the run ends on the softening branch: far below the peak
+    assert result.curve["stress_mpa"][-1] < 0.3 * s["peak_stress_mpa"]
+    opened, width = open_facets(result)
+    label = pieces(mesh, width)
+    from mesocrete.geometry.mesh import SIDE_BOTTOM, SIDE_TOP
+    bottom = set(label[cells_under(mesh, SIDE_BOTTOM)])
+    top = set(label[cells_under(mesh, SIDE_TOP)])
+    assert bottom.isdisjoint(top), "the crack does not cross the section"
+    big = np.bincount(label)
+    assert (big > 0.05 * mesh.n_cells).sum() == 2, "more than one crack separates pieces"
+    # one crack: the open facets lie in one band, narrow against the height
+    y = mesh.facet_midpoint[opened, 1]
+    assert np.ptp(y) < 0.6 * mesh.height
+    assert 0.7 < s["tensile_strength_mpa"] / 3.48 < 1.05
+    check_energy(result)
+
+
+def test_splitting_crack_along_the_loaded_diameter():
+    result = run("splitting")
+    mesh, s = result.mesh, result.summary
+    opened, width = open_facets(result)
+    radius = 0.5 * mesh.width
+    x = mesh.facet_midpoint[opened, 0]
+    y = mesh.facet_midpoint[opened, 1]
+    length = mesh.facet_length[opened]
+    near_diameter = np.abs(x - radius) < 0.15 * mesh.width
+    assert length[near_diameter].sum() > 0.7 * length.sum()
+    assert np.ptp(y[near_diameter]) > 0.6 * mesh.width, "the crack does not run along the diameter"
+    label = pieces(mesh, width)
+    left = set(label[mesh.centroid[:, 0] < radius - 0.3 * radius])
+    right = set(label[mesh.centroid[:, 0] > radius + 0.3 * radius])
+    assert left.isdisjoint(right), "the disc is not split in two halves"
+    assert s["splitting_strength_mpa"] == s["peak_stress_mpa"] > 0
+    check_energy(result)
+
+
+def test_bending_crack_from_the_notch_tip():
+    result = run("bending")
+    mesh, s = result.mesh, result.summary
+    g = result.spec.geometry
+    opened, width = open_facets(result)
+    middle, tip = 0.5 * mesh.width, g.notch_depth_mm
+    x = mesh.facet_midpoint[opened, 0]
+    y = mesh.facet_midpoint[opened, 1]
+    # every open crack above the notch starts at its tip and stays near the midspan
+    assert y.min() < tip + 2 * g.cell_size_mm
+    assert np.all(np.abs(x - middle) < 0.5 * mesh.height)
+    assert y.max() > tip + 0.6 * (mesh.height - tip), "the crack did not run up the ligament"
+    from mesocrete.geometry.mesh import SIDE_BOTTOM
+    label = pieces(mesh, width)
+    half = 0.5 * g.bearing_width_mm
+    left = middle - 0.5 * g.span_mm
+    right = middle + 0.5 * g.span_mm
+    assert set(label[cells_under(mesh, SIDE_BOTTOM, (left - half, left + half))]).isdisjoint(
+        label[cells_under(mesh, SIDE_BOTTOM, (right - half, right + half))])
+    # the notch mouth opens with the load
+    cmod = result.curve["cmod_mm"]
+    assert cmod[-1] > 10 * cmod[np.argmax(result.curve["force_n"])] > 0
+    assert s["fracture_energy_n_per_m"] > 0 and s["flexural_strength_mpa"] > 0
+    check_energy(result)
+
+
+def test_biaxial_confinement_delays_cracking():
+    uniaxial = run("compression", deliver="peak")
+    peak = uniaxial.summary["peak_stress_mpa"]
+    cracked_at_peak = uniaxial.curve["n_cracked"][np.argmax(uniaxial.curve["stress_mpa"])]
+    biaxial = run("biaxial")
+    s, curve = biaxial.summary, biaxial.curve
+    # σ2 = σ1 all along
+    loaded = curve["stress_mpa"] > 0.1 * peak
+    assert np.allclose(curve["lateral_stress_mpa"][loaded], curve["stress_mpa"][loaded], rtol=2e-3)
+    reach = np.flatnonzero(curve["stress_mpa"] >= peak)
+    assert len(reach), "the confined specimen did not reach the uniaxial strength"
+    assert curve["n_cracked"][reach[0]] < 0.25 * cracked_at_peak
+    assert s["biaxial_strength_ratio"] > 1.0
+    assert s["uniaxial_strength_mpa"] == pytest.approx(peak, rel=1e-9)
+    check_energy(biaxial)
