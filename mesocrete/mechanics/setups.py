@@ -14,12 +14,14 @@ test's nominal ones, computed from R and c:
   splitting    bearing strips of width w at the bottom     2R/(π·D·t)        c/D
                (fixed) and top (down) of the disc
   bending      pin (bonded) and roller (frictionless)      3RS/(2t(d−a)²)    c/d
-               supports at ±S/2, loading head at midspan
+               supports at ±S/2, frictionless loading head
+               at midspan (statically determinate: no arch)
   biaxial      bottom and left fixed, top down, right      R/(W·t)           c/H
                pushed left with σ2·H·t = stress_ratio·σ1·H·t
 
 A plate touches the boundary edges of one side of the mesh (optionally only those whose
-midpoint lies in an x range); each such edge gets a contact of the plate's law, normal
+midpoint lies in an x range, and at least the one nearest that range's middle where the
+cells are wider than the range); each such edge gets a contact of the plate's law, normal
 `normal` (from the specimen to the plate).
 """
 
@@ -101,7 +103,7 @@ def setup_of(spec: SpecimenSpec) -> Setup:
                   Plate("roller support", ROLE_FIXED, SIDE_BOTTOM, (0.0, -1.0),
                         LAW_CONTACT_FRICTION, 0.0, x_range=(right - half, right + half)),
                   Plate("loading head", ROLE_DRIVEN, SIDE_TOP, (0.0, 1.0),
-                        LAW_CONTACT_FRICTION, mu, drive=down,
+                        LAW_CONTACT_FRICTION, 0.0, drive=down,
                         x_range=(middle - half, middle + half)))
         ligament = height - g.notch_depth_mm
         return Setup(test, plates, 1.5 * g.span_mm / (t * ligament**2), height,
@@ -130,6 +132,16 @@ def plate_edges(setup: Setup, mesh: Mesh) -> np.ndarray:
             touches &= (midpoint[:, 0] >= lo) & (midpoint[:, 0] <= hi)
         if plate.half_plane:
             touches &= plate.half_plane * (midpoint[:, 1] - 0.5 * mesh.height) > 0
+        if plate.x_range is not None and not (touches & (of_edge < 0)).any():
+            # a strip narrower than the cells: the one edge nearest its middle
+            candidates = np.flatnonzero((mesh.boundary_side == plate.side) & (of_edge < 0))
+            if plate.half_plane:
+                candidates = candidates[plate.half_plane
+                                        * (midpoint[candidates, 1] - 0.5 * mesh.height) > 0]
+            if len(candidates):
+                centre = 0.5 * (plate.x_range[0] + plate.x_range[1])
+                touches = np.zeros_like(touches)
+                touches[candidates[np.argmin(np.abs(midpoint[candidates, 0] - centre))]] = True
         of_edge[touches & (of_edge < 0)] = k
     missing = [plate.name for k, plate in enumerate(setup.plates) if not (of_edge == k).any()]
     if missing:

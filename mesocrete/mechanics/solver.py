@@ -240,11 +240,14 @@ def _solve(mesh, network, spec, on_progress) -> SolveOutput:
 
         is_peak = stress > stop.peak_stress
         done = stop.add(strain, stress)
-        if keeper.due(strain) or (is_peak and keeper.wanted > 0):
+        # the last state is always a frame: the final crack pattern (a brittle specimen
+        # can fall from the peak to the end in one increment)
+        last = done and keeper.wanted > 0
+        if keeper.due(strain) or last or (is_peak and keeper.wanted > 0):
             frame = Frame(index=-1, strain=strain, stress_mpa=stress,
                           crack_width=crack_width_per_facet(network, state),
                           displacement=state.displacement[: network.n_cells].astype(np.float32))
-            if keeper.due(strain):
+            if keeper.due(strain) or last:
                 keeper.add(frame)
             if is_peak:
                 keeper.peak = Frame(**{**frame.__dict__, "is_peak": True})

@@ -31,14 +31,18 @@ def _body_operator(lever: np.ndarray) -> np.ndarray:
     return operator
 
 
-def assemble_stiffness(network: Network) -> sp.csr_matrix:
+def assemble_stiffness(network: Network, kn: np.ndarray | None = None,
+                       ks: np.ndarray | None = None) -> sp.csr_matrix:
     """Global stiffness (3·n_bodies square, CSR) of all springs in their elastic state.
 
     Plate contacts are included with their compressive stiffness (valid while in contact).
+    kn, ks (n_springs,): other stiffnesses per integration point (e.g. zero for the points
+    of a contact that has lifted off); default the network's.
     """
     n = network.per_spring(network.normal)
     t = np.column_stack([-n[:, 1], n[:, 0]])
-    kn, ks = network.per_spring(network.kn), network.per_spring(network.ks)
+    kn = network.per_spring(network.kn) if kn is None else kn
+    ks = network.per_spring(network.ks) if ks is None else ks
     local = (kn[:, None, None] * n[:, :, None] * n[:, None, :]
              + ks[:, None, None] * t[:, :, None] * t[:, None, :])
     op_a = _body_operator(network.lever_a)

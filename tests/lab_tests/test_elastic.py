@@ -30,17 +30,26 @@ def _elastic_control(network):
     largest normal force per unit control (either sign, from the exact solve) against
     the tensile strength."""
     exact, _, _ = exact_elastic(network, 1.0)
-    facets = slice(0, network.n_facets)
-    per_unit = np.max(np.abs(normal_deformation(network, exact)[facets]) * network.kn[facets]
-                      / network.tensile_force[facets])
+    points = slice(0, 2 * network.n_facets)
+    per_unit = np.max(np.abs(normal_deformation(network, exact)[points])
+                      * network.per_spring(network.kn)[points]
+                      / network.per_spring(network.tensile_force)[points])
     return ELASTIC_FRACTION / per_unit
+
+
+#: Plates whose elastic answer is one linear solve: no-slip (bonded) strips and plates,
+#: and for bending a frictionless loading head and roller beside the bonded pin (a
+#: friction contact that slips is not linear).
+PLATES = {"splitting": {"restraint": "bonded"}, "biaxial": {"restraint": "bonded"},
+          "bending": {"friction_coefficient": 0.0}, "compression": {"restraint": "bonded"},
+          "tension": {}}
 
 
 @pytest.mark.parametrize("test, method", CASES)
 def test_elastic_response_is_the_sparse_direct_solution(test, method):
-    spec = small_spec(test, solver={"method": "explicit" if test == "biaxial" else method,
-                                    "tolerance": 1e-9, "max_iterations": 400_000,
-                                    "residual_tolerance": 1e-10})
+    spec = small_spec(test, solver={"method": method, "tolerance": 1e-9,
+                                    "max_iterations": 400_000, "residual_tolerance": 1e-10},
+                      plates=PLATES[test])
     mesh = build_mesh(spec)
     network = build_network(mesh, spec)
     control = _elastic_control(network)
@@ -58,8 +67,8 @@ def test_elastic_response_is_the_sparse_direct_solution(test, method):
     print(f"{test}/{method}: {mesh.n_cells} cells, reaction error {reaction_error:.1e}, "
           f"field error {field_error:.1e}")
     assert reaction > 0, "the control reaction resists the loading"
-    assert reaction_error < 1e-5
-    assert field_error < 1e-4
+    assert reaction_error < 1e-7
+    assert field_error < 1e-6
     if network.servo_body >= 0:
         pushed = -float(np.dot(network.servo_direction, state.body_force[network.servo_body]))
         assert pushed == pytest.approx(exact_pushed, rel=1e-4)

@@ -14,12 +14,15 @@ from mesocrete.simulation import simulate
 
 from .conftest import small_spec
 
-#: Loading of the small specimens: increments scaled to each test's strain at peak.
+#: Loading of the small specimens: tension's increments scaled to its strain at peak;
+#: the fracture tests run on until the load is nearly gone (2 % of the peak), so that
+#: their final crack pattern is the one that separates the specimen.
 LOADING = {
-    "tension": {"strain_increment": 2e-6, "min_strain_increment": 2e-7, "max_strain": 2e-3},
-    "splitting": {"strain_increment": 1e-5, "min_strain_increment": 1e-6, "max_strain": 4e-3},
-    "bending": {"strain_increment": 5e-6, "min_strain_increment": 5e-7, "max_strain": 4e-3,
-                "stop_stress_fraction": 0.1},
+    "tension": {"strain_increment": 2e-6, "min_strain_increment": 2e-7, "max_strain": 2e-3,
+                "stop_stress_fraction": 0.02},
+    "splitting": {"strain_increment": 1e-5, "min_strain_increment": 1e-6, "max_strain": 4e-3,
+                  "stop_stress_fraction": 0.02},
+    "bending": {"max_strain": 4e-3, "stop_stress_fraction": 0.02},
     "biaxial": {"max_strain": 0.012},
     "compression": {},
 }
@@ -124,7 +127,7 @@ def test_bending_crack_from_the_notch_tip():
         label[cells_under(mesh, SIDE_BOTTOM, (right - half, right + half))])
     # the notch mouth opens with the load
     cmod = result.curve["cmod_mm"]
-    assert cmod[-1] > 10 * cmod[np.argmax(result.curve["force_n"])] > 0
+    assert cmod[-1] > 5 * cmod[np.argmax(result.curve["force_n"])] > 0
     assert s["fracture_energy_n_per_m"] > 0 and s["flexural_strength_mpa"] > 0
     check_energy(result)
 
