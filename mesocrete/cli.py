@@ -264,6 +264,46 @@ def _study_seeds(arguments: argparse.Namespace) -> int:
     return 0
 
 
+def _study_lab(arguments: argparse.Namespace) -> int:
+    from .studies import lab_report, lab_suite
+
+    material, overrides = {}, {}
+    for assignment in arguments.set or []:
+        path, _, text = assignment.partition("=")
+        try:
+            value = json.loads(text)
+        except json.JSONDecodeError:
+            value = text
+        (material if path.startswith("materials.") else overrides)[path] = value
+    tests = arguments.tests.split(",") if arguments.tests else list(lab_suite.DEFAULT_TESTS)
+    try:
+        specs = lab_suite.suite_specs(material, tests, overrides)
+    except (ValueError, KeyError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+
+    def on_run(name, summary):
+        if not arguments.quiet:
+            print(f"  {name:12s} {summary['n_cells']:6d} cells  peak "
+                  f"{summary['peak_stress_mpa']:8.3f} MPa  {summary['wall_time_s']:7.1f} s",
+                  flush=True)
+
+    runs = lab_suite.run_suite(specs, on_run=on_run)
+    for row in lab_suite.suite_table(runs):
+        print(f"{row['name']:12s} {row['result']}: {row['value']:.4g}")
+    validation = None
+    if arguments.validate:
+        sensitivities = None
+        if "compression" in specs:
+            sensitivities = lab_suite.sensitivity(specs["compression"], on_run=on_run)
+        validation = lab_suite.validation_rows(runs, sensitivities)
+        print(lab_suite.markdown_table(validation))
+    if arguments.out:
+        for path in lab_report.write_outputs(runs, arguments.out, validation).values():
+            print(f"wrote {path}")
+    return 0
+
+
 def _add_study_command(subcommands) -> None:
     parser = subcommands.add_parser("study", help="parameter studies of one specimen")
     studies = parser.add_subparsers(dest="study", metavar="STUDY", required=True)
@@ -293,6 +333,24 @@ def _add_study_command(subcommands) -> None:
     seeds.add_argument("--out", metavar="DIR", help="also write seeds.csv and seeds.json")
     seeds.add_argument("--quiet", action="store_true", help="no line per run")
     seeds.set_defaults(handler=_study_seeds)
+
+    lab = studies.add_parser(
+        "lab", help="the lab's tests of one concrete side by side (compression C2, tension "
+                    "DT, splitting BR, bending TPB, biaxial BX and BX05), with --validate "
+                    "the validation table (docs/LAB_TESTS.md)")
+    lab.add_argument("--set", action="append", metavar="PATH=VALUE",
+                     help="a field for every test, e.g. materials.mortar.tensile_strength_mpa"
+                          "=4.0 or geometry.seed=2 (repeatable)")
+    lab.add_argument("--tests", metavar="LIST",
+                     help="comma-separated subset of " + ",".join(
+                         ["compression", "tension", "splitting", "bending", "biaxial",
+                          "biaxial-0.5"]))
+    lab.add_argument("--validate", action="store_true",
+                     help="also the validation table, with the f_t and E sensitivity runs")
+    lab.add_argument("--out", metavar="DIR", help="write lab-suite.json/.html (and "
+                                                  "lab-validation.md)")
+    lab.add_argument("--quiet", action="store_true", help="no line per run")
+    lab.set_defaults(handler=_study_lab)
 
 
 # --- token (the service's access tokens) -------------------------------------------------

@@ -45,15 +45,15 @@ LAB_PRESETS: dict[str, tuple[str, dict[str, Any]]] = {
             "length 350 mm, notch half the depth",
             {"geometry": {"width_mm": 350.0, "height_mm": 100.0, "cell_size_mm": 3.0,
                           "span_mm": 300.0, "notch_depth_mm": 50.0},
-             "loading": {"test": "bending", "strain_increment": 5e-6,
-                         "min_strain_increment": 5e-7, "max_strain": 5e-3,
+             "loading": {"test": "bending", "strain_increment": 1e-5,
+                         "min_strain_increment": 1e-6, "max_strain": 5e-3,
                          "stop_stress_fraction": 0.05}}),
     "BX": ("biaxial compression, 100 × 100 mm, σ2/σ1 = 1",
            {"geometry": {"width_mm": 100.0, "height_mm": 100.0, "cell_size_mm": 3.0},
-            "loading": {"test": "biaxial", "stress_ratio": 1.0}}),
+            "loading": {"test": "biaxial", "stress_ratio": 1.0, "max_strain": 0.01}}),
     "BX05": ("biaxial compression, 100 × 100 mm, σ2/σ1 = 0.5",
              {"geometry": {"width_mm": 100.0, "height_mm": 100.0, "cell_size_mm": 3.0},
-              "loading": {"test": "biaxial", "stress_ratio": 0.5}}),
+              "loading": {"test": "biaxial", "stress_ratio": 0.5, "max_strain": 0.01}}),
 }
 
 

@@ -127,3 +127,52 @@ def test_variants_by_dotted_path_are_validated():
         base.with_values({"materials.mortar.tensile_strength_mpa": -1.0})
     with pytest.raises(ValidationError):
         base.with_seed(-1)
+
+
+# --- the lab tests (issue 15) -------------------------------------------------------------
+
+def test_each_test_fills_its_own_defaults():
+    splitting = build(loading={"test": "splitting"}, geometry={"width_mm": 120})
+    assert splitting.geometry.height_mm == 120
+    assert splitting.geometry.bearing_width_mm == pytest.approx(10.0)      # D/12
+    bending = build(loading={"test": "bending"}, geometry={"width_mm": 400, "height_mm": 100})
+    assert (bending.geometry.span_mm, bending.geometry.notch_depth_mm,
+            bending.geometry.bearing_width_mm) == (300, 50, 10)
+    assert build(loading={"test": "tension"}).plates.restraint == "bonded"
+    assert build(loading={"test": "biaxial"}).loading.stress_ratio == 1.0
+    # the defaults are explicit in the canonical JSON, so the hash follows them
+    assert '"span_mm":300.0' in bending.canonical_json()
+
+
+@pytest.mark.parametrize("sections, expected", [
+    ({"loading": {"stress_ratio": 0.5}},
+     "loading.stress_ratio is used only by the biaxial test, not by 'compression'"),
+    ({"geometry": {"span_mm": 100}}, "geometry.span_mm is used only by the bending test"),
+    ({"loading": {"test": "tension"}, "geometry": {"bearing_width_mm": 5}},
+     "geometry.bearing_width_mm is used only by the splitting and bending tests"),
+    ({"loading": {"test": "tension"}, "plates": {"restraint": "friction"}},
+     "the tension test glues the specimen to its plates"),
+    ({"loading": {"test": "splitting"}, "geometry": {"width_mm": 100, "height_mm": 50}},
+     "height_mm must equal it or be left out (got 50)"),
+    ({"loading": {"test": "bending"}, "geometry": {"width_mm": 300, "height_mm": 100}},
+     "does not fit the beam length"),
+    ({"loading": {"test": "bending"},
+      "geometry": {"width_mm": 400, "height_mm": 100, "notch_depth_mm": 90}},
+     "must leave a ligament"),
+    ({"loading": {"test": "biaxial"}, "solver": {"method": "implicit"}},
+     "only the explicit method supports"),
+    ({"loading": {"test": "shear"}}, "loading.test"),
+])
+def test_test_fields_are_checked(sections, expected):
+    assert expected in error_text(**sections)
+
+
+def test_presets_of_every_test():
+    from mesocrete.presets import LAB_PRESETS, preset_names
+    tests = {name: preset(name).loading.test for name in LAB_PRESETS}
+    assert tests == {"DT": "tension", "BR": "splitting", "TPB": "bending", "BX": "biaxial",
+                     "BX05": "biaxial"}
+    assert set(LAB_PRESETS) <= set(preset_names())
+    tpb = preset("TPB").geometry
+    assert (tpb.height_mm, tpb.span_mm, tpb.notch_depth_mm) == (100, 300, 50)
+    assert preset("BR").geometry.width_mm == 100 and preset("BX05").loading.stress_ratio == 0.5
