@@ -1,7 +1,8 @@
 """A crude, deliberately pessimistic cost estimate of one run: it sets the RQ job timeout
 (RQ's 180 s default would kill real runs) and is shown on the run record.
 
-Model: springs ≈ 2 integration points × 3 facets per cell; load increments from the
+Model: cells = the specimen's area / cell size² (the splitting test's disc covers π/4 of
+its width × height square); springs ≈ 2 integration points × 3 facets per cell; load increments from the
 strain the run must reach (the solver's stop rule, ``stop_rule.expected_final_strain``)
 at ``strain_increment``, plus as many again at ``min_strain_increment`` over the last
 part of the path where springs crack. Passes over all springs per increment: explicit, a
@@ -16,6 +17,7 @@ measured: docs/BENCHMARKS.md). Seconds = spring updates
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from mesocrete.mechanics.stop_rule import expected_final_strain
@@ -38,6 +40,8 @@ class CostEstimate:
 def estimate_cost(spec: SpecimenSpec, *, spring_updates_per_s: float,
                   timeout_min_s: int, timeout_max_s: int) -> CostEstimate:
     cells = spec.geometry.estimated_cells
+    if spec.loading.test == "splitting":   # mean cell size from the square, cells in the disc
+        cells = max(1, round(cells * math.pi / 4))
     loading = spec.loading
     target = expected_final_strain(loading)
     increments = target / loading.strain_increment

@@ -110,6 +110,8 @@ class RunBrief(BaseModel):
     spec_hash: str
     seed: int
     version: str
+    test: str = Field(description="The lab test (the spec's loading.test): "
+                      "compression, tension, splitting, bending or biaxial.")
     width_mm: float = Field(description="Specimen width (mm), from the spec.")
     height_mm: float = Field(description="Specimen height (mm), from the spec.")
     progress: Progress | None

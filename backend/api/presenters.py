@@ -28,10 +28,14 @@ def brief_fields(run: Run, progress: dict[str, Any] | None,
                  spec: dict[str, Any] | None = None) -> dict[str, Any]:
     """RunBrief's fields; `progress` (live, from the job) wins over the row's copy; `spec`
     is the row's spec when the caller has parsed it already."""
-    geometry = (spec or json.loads(run.spec_canonical))["geometry"]
+    spec = spec or json.loads(run.spec_canonical)
+    geometry = spec["geometry"]
     return dict(id=run.id, url=run_url(run.id), name=run.name, preset=run.preset,
                 tags=run.tag_names, status=run.status, spec_hash=run.spec_hash, seed=run.seed,
-                version=run.version, width_mm=geometry["width_mm"],
+                version=run.version,
+                # runs archived before loading.test existed were compression runs
+                test=spec.get("loading", {}).get("test", "compression"),
+                width_mm=geometry["width_mm"],
                 height_mm=geometry["height_mm"],
                 progress=progress_model(progress or run.progress),
                 summary=run.summary, error=run.error, created_at=run.created_at,

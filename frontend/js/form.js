@@ -1,11 +1,13 @@
 // New simulation: a form generated from the SpecimenSpec JSON schema (OpenAPI), filled
-// from a preset, a past run or the defaults; a live sketch; the API's 422 messages shown
-// next to their fields; on success, the run's page.
+// from a preset, a past run or the defaults; the fields of the chosen lab test only
+// (loading.test, lab_tests.js); a live sketch; the API's 422 messages shown next to their
+// fields; on success, the run's page.
 
 import { api, ApiError } from "./api.js";
 import { el, errorText, number } from "./format.js";
 import { boundsOf, defaultsOf, effective, labelOf, unitOf } from "./schema.js";
 import { drawSketch } from "./sketch.js";
+import { FIELD_LABELS, TEST_FIELDS, TEST_LABELS, testGeometry, testLabel, TESTS } from "./lab_tests.js";
 
 let uid = 0;
 const idFor = (path) => `f-${path.replace(/[^A-Za-z0-9]+/g, "-")}-${++uid}`;
@@ -66,7 +68,8 @@ class SpecForm {
     if (schema.type === "boolean") {
       input = el("input", { type: "checkbox", id, name: path });
     } else if (schema.enum) {
-      input = el("select", { id, name: path }, schema.enum.map((v) => el("option", { value: v, text: v })));
+      const names = OPTION_LABELS[path] || {};
+      input = el("select", { id, name: path }, schema.enum.map((v) => el("option", { value: v, text: names[v] || v })));
     } else if (schema.type === "number" || schema.type === "integer") {
       input = el("input", { type: "number", id, name: path, step: schema.type === "integer" ? "1" : "any",
                             inputmode: schema.type === "integer" ? "numeric" : "decimal",
@@ -77,10 +80,11 @@ class SpecForm {
     input.setAttribute("aria-describedby", `${helpId} ${error.id}`);
     input.addEventListener("input", () => this.changed(path));
     input.addEventListener("change", () => this.changed(path));
-    const label = el("label", { for: id }, labelOf(key), unit ? el("span", { class: "unit", text: ` (${unit})` }) : null);
+    const labelText = el("span", { class: "label-text", text: labelOf(key) });
+    const label = el("label", { for: id }, labelText, unit ? el("span", { class: "unit", text: ` (${unit})` }) : null);
     const row = el("div", { class: schema.type === "boolean" ? "field field-check" : "field", "data-path": path },
       label, input, el("p", { class: "help", id: helpId, text: help.filter(Boolean).join(" ") }), error);
-    this.fields.set(path, { input, schema, error, row });
+    this.fields.set(path, { input, schema, error, row, labelText, label: labelOf(key) });
     return row;
   }
 
@@ -174,9 +178,57 @@ class SpecForm {
       const childPath = `${path}.${key}`;
       if (child.type === "object" && child.properties) out[key] = this.collect(property, childPath);
       else if (this.arrays.has(childPath)) out[key] = this.readArray(childPath);
-      else if (this.fields.has(childPath)) out[key] = this.read(childPath);
+      else if (this.fields.has(childPath) && !this.fields.get(childPath).row.hidden) out[key] = this.read(childPath);
     }
     return out;
+  }
+
+  // Show the fields of the chosen test only (a hidden field is left out of the spec, so
+  // the test's default applies), with the test's names for the geometry, and hold the
+  // values a test fixes: the disc's height is its diameter, tension glues its plates,
+  // biaxial needs the explicit method.
+  applyTest() {
+    const test = this.fields.has("spec.loading.test") ? this.read("spec.loading.test") : "compression";
+    for (const [path, tests] of Object.entries(TEST_FIELDS)) {
+      const field = this.fields.get(`spec.${path}`);
+      if (field) field.row.hidden = !tests.includes(test);
+    }
+    for (const [path, field] of this.fields) {
+      if (!field.labelText) continue;
+      const names = FIELD_LABELS[test] || {};
+      field.labelText.textContent = names[path.replace(/^spec\./, "")] || field.label;
+    }
+    const width = this.fields.get("spec.geometry.width_mm"), height = this.fields.get("spec.geometry.height_mm");
+    if (width && height) {
+      height.input.readOnly = test === "splitting";
+      if (test === "splitting") height.input.value = width.input.value;
+    }
+    const restraint = this.fields.get("spec.plates.restraint");
+    if (restraint) {
+      if (test === "tension" && !restraint.input.disabled) {
+        restraint.held = restraint.input.value;
+        restraint.input.value = "bonded";
+        restraint.input.disabled = true;
+      } else if (test !== "tension" && restraint.input.disabled) {
+        restraint.input.disabled = false;
+        if (restraint.held) restraint.input.value = restraint.held;
+      }
+    }
+    const method = this.fields.get("spec.solver.method");
+    if (method) {
+      const implicit = [...method.input.options].find((o) => o.value === "implicit");
+      if (implicit) implicit.disabled = test === "biaxial";
+      if (test === "biaxial" && method.input.value === "implicit") method.input.value = "explicit";
+    }
+    // The test's defaults as placeholders of its empty fields.
+    const geometry = testGeometry(test, { width_mm: width && width.input.value, height_mm: height && height.input.value });
+    const shown = { "spec.geometry.span_mm": geometry.span, "spec.geometry.notch_depth_mm": geometry.notch,
+                    "spec.geometry.bearing_width_mm": geometry.bearing, "spec.loading.stress_ratio": 1 };
+    for (const [path, value] of Object.entries(shown)) {
+      const field = this.fields.get(path);
+      if (field) field.input.placeholder = Number.isFinite(value) ? `${number(value)} by default` : "the test's default";
+    }
+    return test;
   }
 
   // Fill every field from a (partial) spec; missing values take the schema defaults.
@@ -250,6 +302,9 @@ class SpecForm {
   }
 }
 
+// Option names of the selects where the bare value says too little.
+const OPTION_LABELS = { "spec.loading.test": TEST_LABELS };
+
 function deepMerge(base, override) {
   if (Array.isArray(override) || typeof override !== "object" || override === null) return override === undefined ? base : override;
   const out = { ...(typeof base === "object" && base && !Array.isArray(base) ? base : {}) };
@@ -277,9 +332,16 @@ export async function mount(container, { params }) {
   const studySeeds = components.StudyCreate && components.StudyCreate.properties.seeds;
   const MAX_STUDY_SEEDS = (studySeeds && studySeeds.maxItems) || 40;
 
+  // Presets grouped by their test.
+  const presetTests = [...TESTS, ...new Set(presets.data.map((p) => p.test).filter((t) => !TESTS.includes(t)))];
   const presetSelect = el("select", { id: "preset", name: "preset" },
     el("option", { value: "", text: "Blank (schema defaults)" }),
-    presets.data.map((p) => el("option", { value: p.name, text: `${p.name}: ${p.width_mm} × ${p.height_mm} mm — ${p.description}` })));
+    presetTests.map((test) => {
+      const group = presets.data.filter((p) => (p.test || "compression") === test);
+      return group.length ? el("optgroup", { label: testLabel(test) }, group.map((p) =>
+        el("option", { value: p.name, "data-test": p.test,
+                       text: `${p.name} (${p.test}): ${number(p.width_mm)} × ${number(p.height_mm)} mm — ${p.description}` }))) : null;
+    }));
   const runName = el("input", { type: "text", id: "run-name", name: "name", maxlength: 200, placeholder: "the spec's name",
                                 "aria-describedby": "run-name-help" });
   const runTags = el("input", { type: "text", id: "run-tags", name: "tags", placeholder: "study-a, aspect ratio",
@@ -301,7 +363,8 @@ export async function mount(container, { params }) {
   const htmlForm = el("form", { class: "spec-form", novalidate: true, "aria-label": "Specimen specification" },
     el("fieldset", { class: "group start" }, el("legend", { text: "Start from" }),
       el("div", { class: "field" }, el("label", { for: "preset", text: "Preset" }), presetSelect,
-        el("p", { class: "help", text: "The paper's specimens C1–C5 (Table 2). Choosing one fills every field below." }))),
+        el("p", { class: "help", text: "The paper's specimens C1–C5 (Table 2) and the lab's other tests (direct tension, " +
+                                       "splitting, notched bending, biaxial). Choosing one fills every field below." }))),
     el("fieldset", { class: "group" }, el("legend", { text: "Run" }),
       el("div", { class: "field" }, el("label", { for: "run-name", text: "Run name" }), runName,
         el("p", { class: "help", id: "run-name-help", text: runCreate.name.description }), nameError),
@@ -321,6 +384,7 @@ export async function mount(container, { params }) {
       el("h2", { text: "Geometry (to scale)" }), sketch, sketchNote)));
 
   form.onChange = () => {
+    form.applyTest();
     const spec = form.collect();
     const info = drawSketch(sketch, spec);
     const parts = [];
