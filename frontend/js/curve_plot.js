@@ -1,5 +1,6 @@
-// Stress-strain plots with plotly.js (served at /vendor/plotly.min.js from the pinned
-// plotly Python package). Compression positive (DESIGN §2). plotly.js is 4.8 MB: only a
+// Curves with plotly.js (served at /vendor/plotly.min.js from the pinned plotly Python
+// package): stress-strain, or a test's own axes (lab_tests.js CURVE_VIEWS, e.g. bending's
+// load-CMOD). Compression positive (DESIGN §2). plotly.js is 4.8 MB: only a
 // page that draws a plot loads it (loadPlotly), and a page purges its plots when left.
 
 // The version of the pinned plotly package's plotly.js (tests check it against the
@@ -33,8 +34,6 @@ export function purgePlot(target) {
 
 const BASE_LAYOUT = {
   margin: { l: 64, r: 16, t: 16, b: 52 },
-  xaxis: { title: { text: "Axial strain (−)" }, exponentformat: "e", zeroline: false },
-  yaxis: { title: { text: "Axial stress (MPa)" }, rangemode: "tozero" },
   hovermode: "closest",
   legend: { orientation: "h", y: -0.22 },
   paper_bgcolor: "#ffffff",
@@ -42,56 +41,99 @@ const BASE_LAYOUT = {
 };
 const CONFIG = { displaylogo: false, responsive: true, modeBarButtonsToRemove: ["select2d", "lasso2d"] };
 
-// One run: the curve, its frames as small dots, the current frame as a marker, and the
+// The default view: compression's stress-strain (lab_tests.js CURVE_VIEWS).
+const STRESS_STRAIN = { x: "strain", y: "stress_mpa", xTitle: "Axial strain (−)", yTitle: "Axial stress (MPa)", name: "σ" };
+
+function layoutOf(view) {
+  return { ...BASE_LAYOUT,
+           xaxis: { title: { text: view.xTitle }, exponentformat: "e", zeroline: false },
+           yaxis: { title: { text: view.yTitle }, rangemode: "tozero" } };
+}
+
+function hover(view, prefix = "") {
+  const x = view.x === "strain" ? "ε = %{x:.3e}" : `%{x:.3g} ${view.xUnit || ""}`;
+  const y = view.y === "force_n" ? `P = %{y:.3g} N` : "σ = %{y:.2f} MPa";
+  return `${prefix}${x}<br>${y}<extra></extra>`;
+}
+
+// The view's (x, y) at each frame: a frame records its strain and stress; other columns
+// are read from the curve row of the frame's strain (the nearest one).
+function framePoints(curve, frames, view) {
+  if (view.x === "strain" && view.y === "stress_mpa") return frames.map((f) => [f.strain, f.stress_mpa]);
+  const strain = curve.data.strain, xs = curve.data[view.x], ys = curve.data[view.y];
+  return frames.map((f) => {
+    let best = 0;
+    for (let k = 1; k < strain.length; k++) if (Math.abs(strain[k] - f.strain) < Math.abs(strain[best] - f.strain)) best = k;
+    return [xs[best], ys[best]];
+  });
+}
+
+// One run: the curve of `view` (a CURVE_VIEWS entry, default stress-strain), its extra
+// columns (biaxial σ2), its frames as small dots, the current frame as a marker, and the
 // paper's point for the run's preset (`reference`, from /api/presets) if it has one.
-export function plotRunCurve(target, curve, frames, { reference } = {}) {
+export function plotRunCurve(target, curve, frames, { reference, view = STRESS_STRAIN } = {}) {
+  const points = framePoints(curve, frames, view);
+  target.framePoints = new Map(frames.map((f, k) => [f.index, points[k]]));
+  target.curveStrain = curve.data.strain;
+  target.frameStrain = frames.map((f) => f.strain);
   const traces = [
-    { name: "stress-strain", x: curve.data.strain, y: curve.data.stress_mpa, mode: "lines",
-      line: { color: "#2b5d8a", width: 2 }, hovertemplate: "ε = %{x:.3e}<br>σ = %{y:.2f} MPa<extra></extra>" },
-    { name: "frames", x: frames.map((f) => f.strain), y: frames.map((f) => f.stress_mpa), mode: "markers",
-      marker: { color: "#9aa6b2", size: 6 }, hovertemplate: "frame %{customdata}<br>ε = %{x:.3e}<extra></extra>",
+    { name: view.name || "curve", x: curve.data[view.x], y: curve.data[view.y], mode: "lines",
+      line: { color: "#2b5d8a", width: 2 }, hovertemplate: hover(view) },
+    { name: "frames", x: points.map((p) => p[0]), y: points.map((p) => p[1]), mode: "markers",
+      marker: { color: "#9aa6b2", size: 6 }, hovertemplate: `frame %{customdata}<br>${hover(view)}`,
       customdata: frames.map((f) => f.index) },
     { name: "current frame", x: [], y: [], mode: "markers",
       marker: { color: "#d0001a", size: 13, line: { color: "#fff", width: 2 } }, hoverinfo: "skip" },
   ];
-  if (reference) {
+  for (const extra of view.extra || []) {
+    traces.push({ name: extra.name, x: curve.data[view.x], y: curve.data[extra.y], mode: "lines",
+                  line: { color: "#c0392b", width: 2, dash: "dot" }, hovertemplate: hover(view, `${extra.name}<br>`) });
+  }
+  if (reference && view.x === "strain" && view.y === "stress_mpa") {
     traces.push({ name: `paper ${reference.preset}`, x: [reference.strain], y: [reference.stress_mpa], mode: "markers",
                   marker: { symbol: "star", size: 14, color: "#222" } });
   }
-  return window.Plotly.newPlot(target, traces, BASE_LAYOUT, CONFIG);
+  return window.Plotly.newPlot(target, traces, layoutOf(view), CONFIG);
 }
 
 export function moveMarker(target, frame) {
   if (!plotlyReady() || !target.data) return;
-  window.Plotly.restyle(target, { x: [[frame.strain]], y: [[frame.stress_mpa]] }, [2]);
+  const point = target.framePoints && target.framePoints.get(frame.index);
+  const [x, y] = point || [frame.strain, frame.stress_mpa];
+  window.Plotly.restyle(target, { x: [[x]], y: [[y]] }, [2]);
 }
 
-// Clicking anywhere on the curve (or a frame dot) reports the strain clicked.
+// Clicking the curve (or a frame dot) reports the strain of the point clicked.
 export function onCurveClick(target, handler) {
   target.on("plotly_click", (event) => {
     const point = event.points && event.points[0];
-    if (point) handler(point.x);
+    if (!point) return;
+    if (point.curveNumber === 1 && target.frameStrain) handler(target.frameStrain[point.pointNumber]);
+    else if (target.curveStrain && point.pointNumber != null && point.curveNumber !== 2) handler(target.curveStrain[point.pointNumber]);
   });
 }
 
 const COLORS = ["#2b5d8a", "#c0392b", "#27ae60", "#8e44ad", "#d35400", "#16a085", "#7f8c8d", "#b7950b"];
 
-// Several runs overlaid, with the paper's reference points and peak strains
-// (`references`: paperReferences() of paper.js).
-export function plotComparison(target, series, references) {
+// Several runs of one test overlaid in `view` (default stress-strain), with the paper's
+// reference points and peak strains (`references`: paperReferences() of paper.js) where
+// they apply (compression stress-strain).
+export function plotComparison(target, series, references, view = STRESS_STRAIN) {
   const traces = series.map((s, i) => ({
-    name: s.label, x: s.curve.data.strain, y: s.curve.data.stress_mpa, mode: "lines",
+    name: s.label, x: s.curve.data[view.x], y: s.curve.data[view.y], mode: "lines",
     line: { color: COLORS[i % COLORS.length], width: 2 },
-    hovertemplate: `${s.label}<br>ε = %{x:.3e}<br>σ = %{y:.2f} MPa<extra></extra>`,
+    hovertemplate: hover(view, `${s.label}<br>`),
   }));
-  const top = Math.max(30, ...series.map((s) => Math.max(...s.curve.data.stress_mpa)));
-  for (const p of references.points) {
-    traces.push({ name: `paper ${p.preset}: ${p.stress_mpa} MPa at ${p.strain}`, x: [p.strain], y: [p.stress_mpa],
-                  mode: "markers", marker: { symbol: p.symbol, size: 13, color: "#111" } });
+  if (references) {
+    const top = Math.max(30, ...series.map((s) => Math.max(...s.curve.data.stress_mpa)));
+    for (const p of references.points) {
+      traces.push({ name: `paper ${p.preset}: ${p.stress_mpa} MPa at ${p.strain}`, x: [p.strain], y: [p.stress_mpa],
+                    mode: "markers", marker: { symbol: p.symbol, size: 13, color: "#111" } });
+    }
+    for (const line of references.peakStrains) {
+      traces.push({ name: `${line.label} peak strain ${line.strain}`, x: [line.strain, line.strain], y: [0, top * 1.05],
+                    mode: "lines", line: { color: line.color, dash: "dash", width: 1.5 } });
+    }
   }
-  for (const line of references.peakStrains) {
-    traces.push({ name: `${line.label} peak strain ${line.strain}`, x: [line.strain, line.strain], y: [0, top * 1.05],
-                  mode: "lines", line: { color: line.color, dash: "dash", width: 1.5 } });
-  }
-  return window.Plotly.newPlot(target, traces, BASE_LAYOUT, CONFIG);
+  return window.Plotly.newPlot(target, traces, layoutOf(view), CONFIG);
 }

@@ -1,7 +1,8 @@
 // The mesh on a <canvas>: cells filled by phase (mortar; each aggregate its own colour),
-// the loading plates, cracks on the facets coloured and sized by their opening, and the
-// deformed shape (rigid-body motion of each cell, magnified). Zoom (wheel, +/−) and pan
-// (drag, arrow keys).
+// the test's plates, supports or strips (mesh.plates, coloured by role), the splitting
+// disc's outline and the bending beam's notch, cracks on the facets coloured and sized by
+// their opening, and the deformed shape (rigid-body motion of each cell, magnified). Zoom
+// (wheel, +/−) and pan (drag, arrow keys).
 //
 // Speed: cells are batched into one Path2D per colour and cracks into one path per crack
 // class, so a redraw is a handful of fill/stroke calls whatever the cell count; the
@@ -11,18 +12,23 @@
 // Input: the compact mesh JSON (mesocrete.io.mesh_json.mesh_to_compact_dict) and frames
 // with `crack_width` (n_facets, mm) and `displacement` (3·n_cells: u, v in mm, θ in rad).
 
+import { PLATE_ROLES } from "./lab_tests.js";
+
 export const MORTAR_COLOR = "#d8d2c6";
 export const AGGREGATE_COLORS = ["#8d9db6", "#a3866b", "#7f9f80", "#b39b8a", "#6f8f9f",
                                  "#9c8fb3", "#b0a070", "#7a8a6a", "#a07e86", "#869bae"];
 export const CRACK_COLORS = ["#ffd400", "#ff9500", "#ff4a00", "#d0001a", "#82002f", "#2a0021"];
 export const CRACK_WIDTHS_PX = [1, 1.5, 2, 2.6, 3.2, 4];
 const OUTLINE_COLOR = "rgba(70, 64, 55, 0.55)";
-const PLATE_COLOR = "#5b6470";
+const NOTCH_COLOR = "#ffffff";
+const OUTLINE_STROKE = "#4a4237";
 export const BACKGROUND = "#ffffff";
 
 export class MeshCanvas {
-  constructor(canvas, mesh) {
+  // `test`: the run's loading.test (which way its driven plate moves when deformed).
+  constructor(canvas, mesh, { test = "compression" } = {}) {
     this.canvas = canvas;
+    this.test = test;
     this.context = canvas.getContext("2d");
     this.setMesh(mesh);
     this.crack = null;
@@ -259,13 +265,37 @@ export class MeshCanvas {
         context.stroke(path);
       }
     });
-    // Plates (the top plate follows the loading: v = −strain·H, magnified).
-    context.fillStyle = PLATE_COLOR;
+    // Plates by role; a driven plate follows the loading (the control displacement is
+    // strain × height for every test, upwards in tension), magnified.
+    const sign = this.test === "tension" ? 1 : -1;
     for (const p of this.plates) {
-      const dy = deformed && p.name === "top" ? -this.magnification * this.strain * this.mesh.height : 0;
+      const dy = deformed && p.role === "driven" ? sign * this.magnification * this.strain * this.mesh.height : 0;
+      context.fillStyle = (PLATE_ROLES[p.role] || PLATE_ROLES.fixed).color;
       context.fillRect(p.x, p.y + dy, p.width, p.height);
     }
+    if (!deformed) this.drawShape(context, s);
     context.restore();
+  }
+
+  // The disc's outline and the notch (a cut no spring crosses: drawn as a white slit).
+  drawShape(context, s) {
+    const px = (this.ratio || 1) / s;
+    if (this.mesh.shape === "disc") {
+      context.beginPath();
+      context.arc(this.mesh.width / 2, this.mesh.height / 2, this.mesh.width / 2, 0, 2 * Math.PI);
+      context.lineWidth = 1.2 * px;
+      context.strokeStyle = OUTLINE_STROKE;
+      context.stroke();
+    }
+    if (this.mesh.notch) {
+      const [x, depth] = this.mesh.notch;
+      context.beginPath();
+      context.moveTo(x, 0);
+      context.lineTo(x, depth);
+      context.lineWidth = 3 * px;
+      context.strokeStyle = NOTCH_COLOR;
+      context.stroke();
+    }
   }
 
   drawCracks(context, s, ox, oy) {

@@ -3,6 +3,7 @@
 
 import { api } from "./api.js";
 import { date, duration, el, errorText, fixed, number, size, tagNodes } from "./format.js";
+import { testLabel } from "./lab_tests.js";
 import * as selection from "./selection.js";
 
 const STATUSES = ["queued", "running", "finished", "failed", "canceled"];
@@ -42,7 +43,7 @@ export async function mount(container, { params }) {
     el("table", { class: "runs-table", id: "runs-table" },
       el("caption", { class: "visually-hidden", text: "Archived runs, newest first" }),
       el("thead", {}, el("tr", {},
-        ["Compare", "Name", "Preset", "Size", "Status", "Peak stress (MPa)", "Strain at peak (−)", "Submitted"]
+        ["Compare", "Name", "Test", "Preset", "Size", "Status", "Peak stress (MPa)", "Strain at peak (−)", "Submitted"]
           .map((t) => el("th", { scope: "col", text: t })))),
       tbody),
     message, pager);
@@ -111,6 +112,7 @@ export async function mount(container, { params }) {
     return el("tr", { "data-id": run.id, "data-status": run.status },
       el("td", {}, box),
       el("td", {}, el("a", { href: `#/run/${run.id}`, text: name }), run.tags.length ? el("span", { class: "tags" }, " ", tagNodes(run.tags)) : null),
+      el("td", { class: "test" }, el("span", { class: `badge test-badge test-${run.test}`, title: testLabel(run.test), text: run.test })),
       el("td", { text: run.preset || "–" }),
       el("td", { class: "size", text: size(run) }),
       el("td", {}, statusCell(run)),

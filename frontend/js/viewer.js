@@ -1,19 +1,26 @@
 // Run viewer: status and live progress (polling) for queued/running runs; the error of a
-// failed run; for a finished run the mesh with crack evolution (frame slider, play),
-// the stress-strain curve with the current frame, the summary, the spec and downloads.
+// failed run; for a finished run the mesh with the test's plates and crack evolution
+// (frame slider, play), the test's curve (stress-strain; bending load-CMOD or
+// load-deflection) with the current frame, the summary with the test's results, the spec
+// and downloads.
 
 import { api, download } from "./api.js";
 import { renderColorbar } from "./colorbar.js";
 import { loadPlotly, moveMarker, onCurveClick, plotRunCurve, purgePlot } from "./curve_plot.js";
 import { date, duration, el, errorText, fixed, number, size, tagNodes } from "./format.js";
+import { curveViews, PLATE_ROLES, TEST_SUMMARY_ROWS, testLabel, testOf } from "./lab_tests.js";
 import { AGGREGATE_COLORS, MeshCanvas, MORTAR_COLOR } from "./mesh_canvas.js";
 import { paperPoint } from "./paper.js";
 
 const POLL_MS = 1000;
 const PLAY_MS = 300;
 
+// The common results: the test's own (lab_tests.js TEST_SUMMARY_ROWS) follow the peak.
+const PEAK_ROWS = [
+  ["test", "Test", ""], ["peak_stress_mpa", "Peak stress (the test's nominal stress)", "MPa"],
+  ["strain_at_peak", "Strain at peak", "−"], ["peak_force_n", "Peak force (load)", "N"],
+];
 const SUMMARY_ROWS = [
-  ["peak_stress_mpa", "Peak stress", "MPa"], ["strain_at_peak", "Strain at peak", "−"],
   ["initial_modulus_mpa", "Initial modulus E", "MPa"], ["poisson_ratio", "Poisson's ratio ν (macroscopic)", "−"],
   ["final_strain", "Final strain", "−"], ["final_stress_mpa", "Final stress", "MPa"],
   ["n_cells", "Cells", ""], ["n_facets", "Facets", ""], ["n_springs", "Springs", ""], ["n_aggregates", "Aggregates", ""],
@@ -113,9 +120,12 @@ function specSection(run) {
 
 function summarySection(run) {
   const s = run.summary || {};
-  const rows = SUMMARY_ROWS.filter(([key]) => key in s).map(([key, label, unit]) => {
+  const test = s.test || testOf(run.spec);
+  const table = [...PEAK_ROWS, ...(TEST_SUMMARY_ROWS[test] || []), ...SUMMARY_ROWS];
+  // A result a test does not have (ν of a curve without lateral strain) is left out.
+  const rows = table.filter(([key]) => s[key] !== undefined && s[key] !== null).map(([key, label, unit]) => {
     const value = s[key];
-    const text = Array.isArray(value) ? `${value.length.toLocaleString()}`
+    const text = key === "test" ? testLabel(value) : Array.isArray(value) ? `${value.length.toLocaleString()}`
       : typeof value === "number" ? (Number.isInteger(value) ? value.toLocaleString() : number(value, 4)) : String(value);
     return el("tr", { "data-key": key }, el("th", { scope: "row", text: label }), el("td", { text }), el("td", { class: "unit", text: unit }));
   });
@@ -154,6 +164,9 @@ async function showResults(body, run) {
 class RunViewer {
   constructor(body, run, mesh, curve, frames) {
     this.run = run; this.mesh = mesh; this.curve = curve; this.frames = frames;
+    this.test = testOf(run.spec);
+    this.views = curveViews(this.test, curve);
+    this.view = this.views[0];
     this.cache = new Map();
     this.index = 0;
     this.playing = null;
@@ -171,13 +184,22 @@ class RunViewer {
     this.threshold = el("input", { type: "number", id: "crack-threshold", min: "0", step: "any", value: "1e-5" });
     this.outlines = el("select", { id: "outlines" }, ["auto", "on", "off"].map((v) => el("option", { value: v, text: v })));
     this.colorbar = el("div", { class: "colorbar", id: "colorbar" });
-    this.plot = el("div", { id: "curve-plot", class: "curve-plot", role: "figure", "aria-label": "Stress-strain curve; click it to jump to the nearest frame" });
+    this.plot = el("div", { id: "curve-plot", class: "curve-plot", role: "figure", "data-view": this.view.id,
+                            "aria-label": `${this.view.title}; click it to jump to the nearest frame` });
+    this.curveTitle = el("h2", { id: "curve-title", text: this.view.title });
+    this.viewSelect = this.views.length > 1
+      ? el("select", { id: "curve-view" }, this.views.map((v) => el("option", { value: v.id, text: v.label })))
+      : null;
     this.downloads = el("ul", { class: "downloads", id: "downloads" });
 
     const legend = el("ul", { class: "legend", "aria-label": "Phases" },
       el("li", {}, el("span", { class: "swatch", style: `background:${MORTAR_COLOR}` }), "mortar"),
       mesh.n_aggregates > 0 ? el("li", {}, el("span", { class: "swatch multi", style: `background:linear-gradient(90deg,${AGGREGATE_COLORS.slice(0, 5).join(",")})` }), `aggregates (${mesh.n_aggregates}, one colour each)`) : null,
-      el("li", {}, el("span", { class: "swatch", style: "background:#5b6470" }), "loading plates"));
+      (mesh.plates || []).map((p) => el("li", { "data-plate": p.name, "data-role": p.role },
+        el("span", { class: "swatch", style: `background:${(PLATE_ROLES[p.role] || PLATE_ROLES.fixed).color}` }),
+        `${p.name} (${(PLATE_ROLES[p.role] || { text: p.role }).text})`)),
+      mesh.notch ? el("li", { "data-part": "notch" }, el("span", { class: "swatch", style: "background:#fff" }),
+        `notch ${number(mesh.notch[1])} mm deep (no spring crosses it)`) : null);
 
     const zoomButtons = el("div", { class: "toolbar-group", role: "group", "aria-label": "Zoom" },
       el("button", { type: "button", class: "icon", "aria-label": "Zoom in on the mesh", text: "+", onclick: () => this.meshCanvas.zoomBy(1.25) }),
@@ -197,12 +219,14 @@ class RunViewer {
             el("label", { for: "frame-slider", class: "visually-hidden", text: "Frame" }), this.slider, this.frameLabel),
           this.colorbar, legend),
         el("section", { class: "curve-panel", "aria-labelledby": "curve-title" },
-          el("h2", { id: "curve-title", text: "Stress-strain curve" }), this.plot,
+          this.curveTitle,
+          this.viewSelect ? el("div", { class: "toolbar" }, el("label", { for: "curve-view", text: "Curve" }), this.viewSelect) : null,
+          this.plot,
           el("p", { class: "help", text: peak >= 0 ? `Frame ${peak} is the peak. Click the curve to jump to the nearest frame.` : "Click the curve to jump to the nearest frame." }),
           summarySection(run),
           el("section", { "aria-labelledby": "downloads-title" }, el("h2", { id: "downloads-title", text: "Downloads" }), this.downloads))),
       specSection(run));
-    this.meshCanvas = new MeshCanvas(this.canvas, mesh);
+    this.meshCanvas = new MeshCanvas(this.canvas, mesh, { test: this.test });
     this.initialFrame = peak >= 0 ? peak : Math.max(0, n - 1);
   }
 
@@ -223,7 +247,7 @@ class RunViewer {
     try {
       const [, reference] = await Promise.all([plotly, paperPoint(this.run.preset).catch(() => null)]);
       if (this.destroyed) return;
-      await plotRunCurve(this.plot, this.curve, this.frames, { reference });
+      await plotRunCurve(this.plot, this.curve, this.frames, { reference, view: this.view });
       onCurveClick(this.plot, (strain) => this.jumpToStrain(strain));
       if (this.frames.length) moveMarker(this.plot, this.frames[this.index]);
       this.plot.dataset.drawnAt = performance.now().toFixed(0);
@@ -232,7 +256,17 @@ class RunViewer {
     }
   }
 
+  async setView(id) {
+    this.view = this.views.find((v) => v.id === id) || this.views[0];
+    this.curveTitle.textContent = this.view.title;
+    this.plot.dataset.view = this.view.id;
+    this.plot.setAttribute("aria-label", `${this.view.title}; click it to jump to the nearest frame`);
+    purgePlot(this.plot);
+    await this.drawCurve(loadPlotly());
+  }
+
   bind() {
+    if (this.viewSelect) this.viewSelect.addEventListener("change", () => this.setView(this.viewSelect.value));
     this.slider.addEventListener("input", () => this.show(Number(this.slider.value)));
     this.playButton.addEventListener("click", () => this.togglePlay());
     const options = () => this.meshCanvas.setOptions({
@@ -342,7 +376,7 @@ class RunViewer {
     };
     this.downloads.replaceChildren(
       link({ format: "json" }, "Everything (JSON: run, spec, summary, curve, frames, mesh)"),
-      link({ format: "csv" }, "Stress-strain curve (CSV)"),
+      link({ format: "csv" }, "Curve, every column (CSV)"),
       link({ format: "csv", frame: index }, `Crack width per facet, frame ${index} (CSV)`),
       link({ format: "vtu", frame: index }, `ParaView file, frame ${index} (VTU)`),
       link({ format: "vtu", frame: index, facets: "true" }, `ParaView file with facets, frame ${index} (VTU)`));
