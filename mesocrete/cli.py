@@ -191,9 +191,14 @@ def _run(arguments: argparse.Namespace) -> int:
         bar.close()
     paths = write_run_directory(result, arguments.out)
     s = result.summary
-    print(f"peak stress {s['peak_stress_mpa']:.2f} MPa at strain {s['strain_at_peak']:.5f}; "
-          f"initial modulus {s['initial_modulus_mpa']:.0f} MPa, Poisson's ratio "
-          f"{s['poisson_ratio']:.3f}")
+    line = (f"{s['test']}: peak stress {s['peak_stress_mpa']:.2f} MPa at strain "
+            f"{s['strain_at_peak']:.5f}; initial modulus {s['initial_modulus_mpa']:.0f} MPa")
+    if s.get("poisson_ratio") is not None:
+        line += f", Poisson's ratio {s['poisson_ratio']:.3f}"
+    print(line)
+    for field, label in _TEST_RESULTS.get(s["test"], ()):
+        if s.get(field) is not None:
+            print(f"  {label}: {s[field]:.4g}")
     print(f"{s['n_cells']} cells, {s['steps']} steps in {s['wall_time_s']:.1f} s "
           f"({s['spring_updates_per_s'] / 1e6:.1f} M spring updates/s); energy balance "
           f"error {s['energy_balance_error']:.2e}")
@@ -302,6 +307,18 @@ def _study_lab(arguments: argparse.Namespace) -> int:
         for path in lab_report.write_outputs(runs, arguments.out, validation).values():
             print(f"wrote {path}")
     return 0
+
+
+#: The test-specific summary fields the CLI prints after a run.
+_TEST_RESULTS = {
+    "compression": (("volumetric_reversal_stress_ratio", "volumetric reversal at σ/f_c"),),
+    "tension": (("tensile_strength_mpa", "tensile strength (MPa)"),),
+    "splitting": (("splitting_strength_mpa", "splitting strength 2P/(πDt) (MPa)"),),
+    "bending": (("flexural_strength_mpa", "net flexural strength (MPa)"),
+                ("fracture_energy_n_per_m", "fracture energy G_F (N/m)")),
+    "biaxial": (("biaxial_strength_ratio", "biaxial / uniaxial strength"),
+                ("uniaxial_strength_mpa", "uniaxial strength of the same specimen (MPa)")),
+}
 
 
 def _add_study_command(subcommands) -> None:

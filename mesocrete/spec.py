@@ -66,8 +66,8 @@ class Geometry(_Model):
 
     @property
     def area_mm2(self) -> float:
-        """Area of the specimen's rectangle (the disc of a splitting test lies inside it;
-        its own area is `loading.setups.specimen_area`)."""
+        """Area of the specimen's rectangle (the disc of a splitting test lies inside it:
+        `geometry.outline.Disc.area`)."""
         return self.width_mm * self.height_mm
 
     @property

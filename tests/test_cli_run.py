@@ -6,6 +6,7 @@ import csv
 import json
 
 import numpy as np
+import pytest
 
 from mesocrete.cli import main
 from mesocrete.io.arrays import result_arrays
@@ -39,7 +40,7 @@ def test_run_writes_summary_curve_arrays_and_report(tmp_path, capsys):
     assert set(arrays) >= {"mesh", "curve", "frames"}
     assert len(arrays["frames"]) >= 2
     report = (out / "report.html").read_text()
-    assert "Plotly.newPlot" in report and "Stress-strain curve" in report
+    assert "Plotly.newPlot" in report and "Compression curve" in report
     printed = capsys.readouterr().out
     assert "peak stress" in printed
     peak = summary["crack_pattern"]["peak"]
@@ -52,3 +53,36 @@ def test_run_rejects_an_invalid_spec_with_a_field_message(tmp_path, capsys):
     spec_path.write_text(json.dumps({"geometry": {"width_mm": -5}}))
     assert main(["run", str(spec_path), "--out", str(tmp_path / "x"), "--quiet"]) == 2
     assert "geometry.width_mm" in capsys.readouterr().err
+
+
+LAB_TESTS = {
+    "tension": ("tensile_strength_mpa", "tensile stress (MPa)", "lateral_strain"),
+    "splitting": ("splitting_strength_mpa", "splitting stress 2P", None),
+    "bending": ("fracture_energy_n_per_m", "CMOD (mm)", "cmod_mm (mm)"),
+    "biaxial": ("biaxial_strength_ratio", "σ1 (MPa)", "lateral_stress_mpa (MPa)"),
+}
+
+
+@pytest.mark.parametrize("test", list(LAB_TESTS))
+def test_run_of_each_lab_test_writes_its_own_results(test, tmp_path):
+    """Every test through the CLI: its own summary field, curve columns and report axes."""
+    geometry = {"splitting": {"width_mm": 30},
+                "bending": {"width_mm": 70, "height_mm": 20, "bearing_width_mm": 4},
+                "biaxial": {"width_mm": 20, "height_mm": 20}}.get(test, {"width_mm": 15, "height_mm": 30})
+    spec = {"geometry": {"cell_size_mm": 3, "seed": 1, **geometry},
+            "aggregates": {"enabled": False},
+            "loading": {"test": test, "deliver": "peak", "n_frames": 3}}
+    spec_path = tmp_path / "spec.json"
+    spec_path.write_text(json.dumps(spec))
+    out = tmp_path / "run"
+    assert main(["run", str(spec_path), "--out", str(out), "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    field, axis, column = LAB_TESTS[test]
+    assert summary["test"] == test and summary[field] > 0
+    with open(out / "curve.csv") as handle:
+        header = next(csv.reader(handle))
+    assert "force_n (N)" in header and "displacement_mm (mm)" in header
+    if column:
+        assert column in header
+    report = (out / "report.html").read_text()
+    assert axis in report or json.dumps(axis)[1:-1] in report   # plotly escapes non-ASCII

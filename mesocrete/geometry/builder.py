@@ -46,8 +46,10 @@ def build_mesh(spec: SpecimenSpec) -> Mesh:
     bending test, its notch cut)."""
     geometry = spec.geometry
     if specimen_shape(spec) == "disc":
-        nuclei, spacing = sample_disc_nuclei(geometry.width_mm, geometry.mean_cell_size_mm,
-                                             geometry.seed)
+        cell_size = geometry.mean_cell_size_mm
+        if geometry.n_cells is not None:   # n_cells counts the disc's cells, not the square's
+            cell_size = math.sqrt(math.pi / 4 * geometry.width_mm**2 / geometry.n_cells)
+        nuclei, spacing = sample_disc_nuclei(geometry.width_mm, cell_size, geometry.seed)
     else:
         nuclei, spacing = sample_nuclei(geometry.width_mm, geometry.height_mm,
                                         geometry.mean_cell_size_mm, geometry.seed)

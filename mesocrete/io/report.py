@@ -91,18 +91,36 @@ def crack_figure(result: SimulationResult, frame: Frame, title: str) -> go.Figur
     return figure
 
 
+#: What each test's curve plots: (x column, x title, y column, y title).
+CURVE_AXES = {
+    "compression": ("strain", "axial strain (−)", "stress_mpa", "axial stress (MPa)"),
+    "tension": ("displacement_mm", "elongation (mm)", "stress_mpa", "tensile stress (MPa)"),
+    "splitting": ("displacement_mm", "strip displacement (mm)", "stress_mpa",
+                  "splitting stress 2P/(πDt) (MPa)"),
+    "bending": ("cmod_mm", "CMOD (mm)", "force_n", "load per mm thickness (N)"),
+    "biaxial": ("strain", "axial strain (−)", "stress_mpa", "σ1 (MPa)"),
+}
+
+
 def curve_figure(result: SimulationResult) -> go.Figure:
-    curve = result.curve
+    """The test's curve on its own axes (compression: with the lateral strain)."""
+    curve, s = result.curve, result.summary
+    test = result.spec.loading.test
+    x, x_title, y, y_title = CURVE_AXES[test]
     figure = go.Figure()
-    figure.add_trace(go.Scatter(x=curve["strain"], y=curve["stress_mpa"], mode="lines",
-                                name="axial"))
-    figure.add_trace(go.Scatter(x=-curve["lateral_strain"], y=curve["stress_mpa"],
-                                mode="lines", name="lateral (−)", line={"dash": "dot"}))
-    s = result.summary
-    figure.add_trace(go.Scatter(x=[s["strain_at_peak"]], y=[s["peak_stress_mpa"]],
-                                mode="markers", marker={"size": 10}, name="peak"))
-    figure.update_layout(title="Stress-strain curve (compression positive)",
-                         xaxis={"title": "strain (-)"}, yaxis={"title": "stress (MPa)"},
+    figure.add_trace(go.Scatter(x=curve[x], y=curve[y], mode="lines", name=y_title))
+    if "lateral_strain" in curve and x == "strain":
+        figure.add_trace(go.Scatter(x=-curve["lateral_strain"], y=curve[y],
+                                    mode="lines", name="lateral (−)", line={"dash": "dot"}))
+    if "lateral_stress_mpa" in curve:
+        figure.add_trace(go.Scatter(x=curve[x], y=curve["lateral_stress_mpa"], mode="lines",
+                                    name="σ2 (MPa)", line={"dash": "dash"}))
+    peak = int(np.argmax(curve["stress_mpa"])) if len(curve["stress_mpa"]) else None
+    if peak is not None:
+        figure.add_trace(go.Scatter(x=[curve[x][peak]], y=[curve[y][peak]], mode="markers",
+                                    marker={"size": 10}, name="peak"))
+    figure.update_layout(title=f"{test.capitalize()} curve (peak {s['peak_stress_mpa']:.3g} MPa)",
+                         xaxis={"title": x_title}, yaxis={"title": y_title},
                          template="plotly_white", height=450)
     return figure
 

@@ -19,9 +19,10 @@ test's nominal ones, computed from R and c:
   biaxial      bottom and left fixed, top down, right      R/(W·t)           c/H
                pushed left with σ2·H·t = stress_ratio·σ1·H·t
 
-A plate touches the boundary edges of one side of the mesh (optionally only those whose
-midpoint lies in an x range, and at least the one nearest that range's middle where the
-cells are wider than the range); each such edge gets a contact of the plate's law, normal
+A plate touches the boundary edges of one side of the mesh; a strip (support, loading
+head, bearing strip of width w centred at x_s) only the edges nearest x_s until their
+length reaches w, so that its contact is as long as the strip however the cells fall;
+each such edge gets a contact of the plate's law, normal
 `normal` (from the specimen to the plate).
 """
 
@@ -125,24 +126,23 @@ def plate_edges(setup: Setup, mesh: Mesh) -> np.ndarray:
     the order of setup.plates; an edge touches at most one plate)."""
     of_edge = np.full(len(mesh.boundary_cell), -1, dtype=np.int64)
     midpoint = mesh.boundary_endpoints.mean(axis=1)
+    length = mesh.boundary_length
     for k, plate in enumerate(setup.plates):
-        touches = mesh.boundary_side == plate.side
-        if plate.x_range is not None:
-            lo, hi = plate.x_range
-            touches &= (midpoint[:, 0] >= lo) & (midpoint[:, 0] <= hi)
+        touches = (mesh.boundary_side == plate.side) & (of_edge < 0)
         if plate.half_plane:
             touches &= plate.half_plane * (midpoint[:, 1] - 0.5 * mesh.height) > 0
-        if plate.x_range is not None and not (touches & (of_edge < 0)).any():
-            # a strip narrower than the cells: the one edge nearest its middle
-            candidates = np.flatnonzero((mesh.boundary_side == plate.side) & (of_edge < 0))
-            if plate.half_plane:
-                candidates = candidates[plate.half_plane
-                                        * (midpoint[candidates, 1] - 0.5 * mesh.height) > 0]
-            if len(candidates):
-                centre = 0.5 * (plate.x_range[0] + plate.x_range[1])
-                touches = np.zeros_like(touches)
-                touches[candidates[np.argmin(np.abs(midpoint[candidates, 0] - centre))]] = True
-        of_edge[touches & (of_edge < 0)] = k
+        if plate.x_range is not None:
+            # a strip: the edges nearest its middle until they cover its width (at least
+            # one edge, however coarse the cells)
+            lo, hi = plate.x_range
+            candidates = np.flatnonzero(touches)
+            order = candidates[np.argsort(np.abs(midpoint[candidates, 0] - 0.5 * (lo + hi)),
+                                          kind="stable")]
+            covered = np.cumsum(length[order])
+            count = int(np.searchsorted(covered, hi - lo)) + 1
+            touches = np.zeros_like(touches)
+            touches[order[:count]] = True
+        of_edge[touches] = k
     missing = [plate.name for k, plate in enumerate(setup.plates) if not (of_edge == k).any()]
     if missing:
         raise ValueError(f"no boundary edge under the {', '.join(missing)} (the cells are "

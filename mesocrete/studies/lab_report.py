@@ -12,17 +12,9 @@ import numpy as np
 from ..cracks import CRACK_THRESHOLD_MM
 from ..io.json_values import plain_json
 from ..io.mesh_json import plates
+from ..io.report import CURVE_AXES as AXES
 from .lab_suite import SuiteRun, markdown_table, suite_table
 
-#: What each test's curve plots: (x column, x title, y column, y title).
-AXES = {
-    "compression": ("strain", "axial strain (−)", "stress_mpa", "axial stress (MPa)"),
-    "tension": ("displacement_mm", "elongation (mm)", "stress_mpa", "tensile stress (MPa)"),
-    "splitting": ("displacement_mm", "strip displacement (mm)", "stress_mpa",
-                  "splitting stress 2P/(πDt) (MPa)"),
-    "bending": ("cmod_mm", "CMOD (mm)", "force_n", "load per mm thickness (N)"),
-    "biaxial": ("strain", "axial strain (−)", "stress_mpa", "σ1 (MPa)"),
-}
 TITLES = {"compression": "Uniaxial compression", "tension": "Direct tension",
           "splitting": "Splitting (Brazilian)", "bending": "Notched three-point bending",
           "biaxial": "Biaxial compression"}

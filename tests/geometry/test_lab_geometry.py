@@ -24,7 +24,7 @@ def disc():
 def beam():
     return build_mesh(SpecimenSpec.model_validate(
         {"loading": {"test": "bending"},
-         "geometry": {"width_mm": 120, "height_mm": 40, "cell_size_mm": 2.0}}))
+         "geometry": {"width_mm": 140, "height_mm": 40, "cell_size_mm": 2.0}}))
 
 
 def test_the_disc_is_a_disc(disc):
@@ -47,7 +47,7 @@ def test_the_disc_is_a_disc(disc):
 
 def test_no_spring_crosses_the_notch(beam):
     x, depth = beam.notch
-    assert (x, depth) == (60.0, 20.0)
+    assert (x, depth) == (70.0, 20.0)
     assert not crosses_notch(beam, x, depth).any()
     faces = beam.boundary_side == SIDE_NOTCH
     assert faces.sum() >= 2 * depth / 2.0 * 0.8     # both faces, about a cell apart
