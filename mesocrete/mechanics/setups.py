@@ -176,16 +176,16 @@ def plate_drawings(setup: Setup, mesh: Mesh) -> list[dict]:
 
 def cmod_cells(mesh: Mesh) -> tuple[int, int, float] | None:
     """Bending: the bottom boundary cells on either side of the notch mouth and the
-    notch's x; CMOD is the opening between their points on the bottom face there."""
+    notch's x; CMOD is the opening between their points on the bottom face there. The
+    sides are the centroids' (as the notch cut decides them: a cell whose centroid is
+    right of the notch may have a bottom edge reaching left of it)."""
     if mesh.notch is None:
         return None
     x = mesh.notch[0]
-    bottom = mesh.boundary_side == SIDE_BOTTOM
-    midpoint = mesh.boundary_endpoints[:, :, 0].mean(axis=1)
-    left_edges = np.flatnonzero(bottom & (midpoint < x))
-    right_edges = np.flatnonzero(bottom & (midpoint > x))
-    if not len(left_edges) or not len(right_edges):
+    cells = np.unique(mesh.boundary_cell[mesh.boundary_side == SIDE_BOTTOM])
+    centre = mesh.centroid[cells, 0]
+    left, right = cells[centre < x], cells[centre > x]
+    if not len(left) or not len(right):
         return None
-    left = int(mesh.boundary_cell[left_edges[np.argmax(midpoint[left_edges])]])
-    right = int(mesh.boundary_cell[right_edges[np.argmin(midpoint[right_edges])]])
-    return left, right, float(x)
+    return (int(left[np.argmax(mesh.centroid[left, 0])]),
+            int(right[np.argmin(mesh.centroid[right, 0])]), float(x))

@@ -163,7 +163,7 @@ def validation_rows(runs: Sequence[SuiteRun], sensitivities: dict | None = None)
         rows.append(_row(f"d ln f_c / d ln {symbol} (±{100 * SENSITIVITY_STEP:g} %)",
                          entry["exponent"], reference,
                          "MC2010 f_ctm = 0.3 f_ck^(2/3) → 1.5" if symbol == "f_t"
-                         else "(no standard relation; E sets the strain, not the strength)",
+                         else "no standard relation",
                          f"f_c {entry['low']:.2f} → {entry['high']:.2f} MPa"))
     return rows
 

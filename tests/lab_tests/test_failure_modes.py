@@ -147,3 +147,16 @@ def test_biaxial_confinement_delays_cracking():
     assert s["biaxial_strength_ratio"] > 1.0
     assert s["uniaxial_strength_mpa"] == pytest.approx(peak, rel=1e-9)
     check_energy(biaxial)
+
+
+def test_compression_cracks_run_parallel_to_the_load():
+    """The free direction is lateral: the open cracks of a compressed specimen are mostly
+    vertical (their facets' normals horizontal), as splitting cracks in a lab specimen."""
+    result = run("compression")
+    opened, _ = open_facets(result)
+    normal = result.mesh.facet_normal[opened]
+    length = result.mesh.facet_length[opened]
+    vertical = np.abs(normal[:, 0]) > np.abs(normal[:, 1])
+    assert len(opened) > 20
+    assert length[vertical].sum() > 0.7 * length.sum()
+    check_energy(result)
