@@ -330,38 +330,34 @@ class SpecimenSpec(_Model):
     def _test_defaults(cls, data: Any) -> Any:
         """Fill the defaults that depend on the test, where the input leaves them out, so
         that the canonical JSON states them (and the spec hash follows them)."""
-        if not isinstance(data, Mapping):
-            return data
-        loading = data.get("loading")
+        loading = data.get("loading") if isinstance(data, Mapping) else None
         test = loading.get("test") if isinstance(loading, Mapping) else None
-        if test not in TESTS or test == "compression":
-            return data
-        data = dict(data)
-        geometry = dict(data.get("geometry") or {}) if isinstance(
-            data.get("geometry") or {}, Mapping) else data.get("geometry")
-        if not isinstance(geometry, dict):
-            return data
-        width = geometry.get("width_mm", Geometry.model_fields["width_mm"].default)
-        numeric = isinstance(width, (int, float)) and not isinstance(width, bool)
+        geometry = data.get("geometry", {}) if test in TESTS else None
+        if test == "compression" or not isinstance(geometry, Mapping):
+            return data     # nothing to fill, or a shape pydantic will refuse itself
+        data, geometry = dict(data), dict(geometry)
+
+        def size(name: str) -> float | None:
+            value = geometry.get(name, Geometry.model_fields[name].default)
+            return value if isinstance(value, (int, float)) and not isinstance(value, bool) \
+                else None   # a bad value: left for the field's own message
+
+        width, height = size("width_mm"), size("height_mm")
         if test == "tension":
             plates = data.get("plates") or {}
             if isinstance(plates, Mapping) and "restraint" not in plates:
                 data["plates"] = {**plates, "restraint": "bonded"}
         elif test == "biaxial" and loading.get("stress_ratio") is None:
             data["loading"] = {**loading, "stress_ratio": 1.0}
-        elif test == "splitting":
+        elif test == "splitting" and width is not None:
             geometry.setdefault("height_mm", width)
-            if geometry.get("bearing_width_mm") is None and numeric:
+            if geometry.get("bearing_width_mm") is None:
                 geometry["bearing_width_mm"] = width / 12.0
-        elif test == "bending":
-            height = geometry.get("height_mm", Geometry.model_fields["height_mm"].default)
-            if isinstance(height, (int, float)) and not isinstance(height, bool):
-                if geometry.get("span_mm") is None:
-                    geometry["span_mm"] = 3.0 * height
-                if geometry.get("notch_depth_mm") is None:
-                    geometry["notch_depth_mm"] = 0.5 * height
-                if geometry.get("bearing_width_mm") is None:
-                    geometry["bearing_width_mm"] = 0.1 * height
+        elif test == "bending" and height is not None:
+            for name, fraction in (("span_mm", 3.0), ("notch_depth_mm", 0.5),
+                                   ("bearing_width_mm", 0.1)):
+                if geometry.get(name) is None:
+                    geometry[name] = fraction * height
         data["geometry"] = geometry
         return data
 

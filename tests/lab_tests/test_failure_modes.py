@@ -160,3 +160,18 @@ def test_compression_cracks_run_parallel_to_the_load():
     assert len(opened) > 20
     assert length[vertical].sum() > 0.7 * length.sum()
     check_energy(result)
+
+
+@pytest.mark.parametrize("test", ["bending", "biaxial"])
+def test_lab_runs_are_bitwise_identical_on_one_and_two_threads(test):
+    """The new loading paths (several plates, the serial servo) keep the solver's
+    determinism on any thread count."""
+    from tests.mechanics.test_solver_properties import _run_with_threads
+
+    loading = {"deliver": "peak", "n_frames": 3}
+    geometry = {"width_mm": 60.0, "height_mm": 20.0, "span_mm": 54.0} if test == "bending" \
+        else {"width_mm": 20.0, "height_mm": 20.0}
+    spec = small_spec(test, geometry=geometry, loading=loading)
+    one, two = _run_with_threads(spec, 1), _run_with_threads(spec, 2)
+    assert (one["threads"], two["threads"]) == (1, 2) and one["peak"] > 0
+    assert one["digest"] == two["digest"]
