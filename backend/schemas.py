@@ -6,15 +6,23 @@ import re
 from datetime import datetime
 from typing import Annotated, Any, Literal
 
-from pydantic import (AfterValidator, BaseModel, ConfigDict, Field, ValidationError,
-                      field_validator)
+from pydantic import (AfterValidator, BaseModel, ConfigDict, Field, StringConstraints,
+                      ValidationError, field_validator)
 from pydantic_core import PydanticCustomError
 
 from mesocrete.spec import SpecimenSpec
+from mesocrete.studies.lab_suite import SUITE_PRESETS
 
 #: Most runs one study may have (a larger plan is a 422 before anything is queued).
 MAX_STUDY_RUNS = 40
-StudyKind = Literal["convergence", "seeds", "sweep"]
+StudyKind = Literal["convergence", "seeds", "sweep", "lab"]
+#: The tests of a lab study (mesocrete.studies.lab_suite.SUITE_PRESETS: a test or biaxial-0.5).
+LabTest = Literal[tuple(SUITE_PRESETS)]
+#: The lab study's default tests: compression, tension, splitting and bending of one mix
+#: (issue 15); the biaxial ones are asked for by name.
+LAB_DEFAULT_TESTS = ("compression", "tension", "splitting", "bending")
+#: A dotted path of a spec field (e.g. materials.mortar.tensile_strength_mpa).
+SpecPath = Annotated[str, StringConstraints(max_length=120, pattern=r"^[a-z_]+(\.[a-z_]+)+$")]
 def _no_nul(text: str | None) -> str | None:
     # PostgreSQL text cannot hold NUL: refused here, at the edge, not by the archive (where
     # it failed the whole batch of submissions it arrived in).
@@ -226,7 +234,9 @@ class StudyCreate(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     kind: StudyKind
-    spec: SpecField = Field(description="The base specimen of the study.")
+    spec: SpecField | None = Field(
+        None, description="The base specimen of the study (convergence, seeds, sweep; a lab "
+                          "study takes a material instead).")
     name: Text | None = Field(None, max_length=120, description="Study label.")
     quick: bool = Field(True, description="convergence: three levels per factor.")
     seeds: list[Annotated[int, Field(ge=0, lt=2**32)]] = Field(
@@ -237,6 +247,21 @@ class StudyCreate(BaseModel):
         description="sweep: dotted path of a numeric spec field.")
     values: list[float] = Field(default_factory=list, max_length=MAX_STUDY_RUNS,
                                 description="sweep: the values of that field.")
+    material: dict[SpecPath, float] = Field(
+        default_factory=dict, max_length=40,
+        description="lab: the material, dotted fields under 'materials.' and their values "
+                    "(e.g. materials.mortar.tensile_strength_mpa: 4.0); empty: the default "
+                    "concrete of the presets.")
+    tests: list[LabTest] = Field(
+        default_factory=lambda: list(LAB_DEFAULT_TESTS), min_length=1,
+        max_length=len(SUITE_PRESETS),
+        description="lab: the tests to run, each on its preset (" + ", ".join(
+            f"{test} {name}" for test, name in SUITE_PRESETS.items()) + ").")
+    overrides: dict[SpecPath, float | int | bool | str] = Field(
+        default_factory=dict, max_length=40,
+        description="lab: other dotted fields set on every test's spec (e.g. "
+                    "geometry.cell_size_mm, geometry.seed, loading.deliver); not under "
+                    "'materials.' and not loading.test.")
 
 
 class StudyPoint(BaseModel):
@@ -285,6 +310,39 @@ class StudyPublic(BaseModel):
         None, description="convergence: per question (modulus, peak, full) the labels of "
                           "the runs no other run beats in both time and error, fastest "
                           "first (as `mesocrete study convergence`).")
+    results: list[LabResult] | None = Field(
+        None, description="lab: one row per finished test, its own result (compressive, "
+                          "tensile, splitting strength, fracture energy, biaxial ratio) "
+                          "beside peak stress and wall time (as `mesocrete study lab`).")
+    validation: list[ValidationRow] | None = Field(
+        None, description="lab: once every run of the study has ended, the validation rows "
+                          "that its finished tests allow (as `mesocrete study lab "
+                          "--validate`, without the f_t/E sensitivity runs).")
+
+
+class LabResult(BaseModel):
+    """One finished test of a lab study (mesocrete.studies.lab_suite.suite_table)."""
+    name: str = Field(description="The suite entry: a test, or biaxial-0.5.")
+    id: str = Field(description="The run.")
+    preset: str | None = None
+    test: str
+    result: str = Field(description="What the test measures, with its unit.")
+    value: float | None = Field(description="That result of the run.")
+    peak_stress_mpa: float | None = None
+    peak_force_n: float | None = None
+    n_cells: int | None = None
+    wall_time_s: float | None = None
+    warnings: int = Field(0, description="How many warnings the run's summary has.")
+
+
+class ValidationRow(BaseModel):
+    """A lab result against what it should be near (lab_suite.validation_rows)."""
+    quantity: str
+    model: float | None = Field(description="The study's value.")
+    reference: float | None = Field(description="What it is compared with.")
+    ratio: float | None = Field(description="model / reference.")
+    source: str = Field(description="Where the reference comes from.")
+    note: str = ""
 
 
 class StudyBrief(BaseModel):

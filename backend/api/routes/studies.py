@@ -13,6 +13,10 @@ Kinds:
                reports the mean, spread and standard error over the finished runs
   sweep        one spec field (dotted path, e.g. materials.mortar.tensile_strength_mpa)
                over a list of values
+  lab          the lab tests of one material (mesocrete.studies.lab_suite): each test's
+               preset with the material's fields and the overrides; GET reports each
+               finished test's own result and, once every run has ended, the validation
+               rows its finished tests allow (as `mesocrete study lab`)
 """
 
 from __future__ import annotations
@@ -31,14 +35,16 @@ from backend.api.errors import http_error
 from backend.api.presenters import run_url, study_url
 from backend.api.routes.simulations import cancel_run
 from backend.api.submissions import Submission, SubmissionRefused, archive_and_enqueue
-from backend.schemas import (MAX_STUDY_RUNS, Message, StudiesPublic, StudyBrief, StudyCreate,
-                             StudyKind, StudyPoint, StudyPublic, StudyRun, StudySubmitted)
+from backend.schemas import (MAX_STUDY_RUNS, LabResult, Message, StudiesPublic, StudyBrief,
+                             StudyCreate, StudyKind, StudyPoint, StudyPublic, StudyRun,
+                             StudySubmitted, ValidationRow)
 from mesocrete.io.arrays import curve_from_npz
 from mesocrete.io.json_values import plain_json
-from mesocrete.spec import SpecimenSpec
+from mesocrete.spec import SpecimenSpec, UnknownFieldError
 from mesocrete.studies import metrics
 from mesocrete.studies.convergence import evaluate, factor_of, study_row
 from mesocrete.studies.grid import convergence_grid
+from mesocrete.studies.lab_suite import SUITE_PRESETS, SuiteRun, suite_specs, suite_table, validation_rows
 from mesocrete.studies.seeds import seed_statistics
 
 #: The errors a convergence study reports per run (mesocrete.studies.metrics.errors).
@@ -47,6 +53,9 @@ ERROR_METRICS = ("modulus_error", "strength_error", "peak_strain_error", "curve_
 router = APIRouter(prefix="/studies", tags=["studies"])
 
 STUDY_TAG = "study:"
+#: The fields of StudyCreate that only a lab study reads.
+LAB_FIELDS = ("material", "tests", "overrides")
+ENDED = ("finished", "failed", "canceled")
 
 
 def _invalid(field: str, message: str) -> HTTPException:
@@ -72,6 +81,42 @@ def _with_value(spec: SpecimenSpec, path: str, value: float) -> SpecimenSpec:
         raise _invalid("values", f"{path} = {value:g}: {first['msg']}") from None
 
 
+def _lab_specs(body: StudyCreate) -> dict[str, SpecimenSpec]:
+    """Each test's preset with the material and the overrides (lab_suite.suite_specs); a
+    field or value that a test's spec refuses is a 422 naming the field, test and value."""
+    if body.spec is not None:
+        raise _invalid("spec", "a lab study runs each test's preset: give its material "
+                               "(and overrides), not a spec")
+    outside = [path for path in body.material if not path.startswith("materials.")]
+    if outside:
+        raise _invalid("material", "material fields must be under 'materials.': "
+                                   + ", ".join(outside))
+    refused = [path for path in body.overrides
+               if path.startswith("materials.") or path == "loading.test"]
+    if refused:
+        raise _invalid("overrides", f"{', '.join(refused)} cannot be an override: the material "
+                                    "goes in 'material', the tests in 'tests'")
+    tests = list(dict.fromkeys(body.tests))
+    # The material alone first, so that an error is reported against the field it is in.
+    for field, overrides in (("material", {}), ("overrides", body.overrides)):
+        changes = {**body.material, **overrides}
+        for test in tests:
+            try:
+                suite_specs(body.material, [test], overrides)
+            except UnknownFieldError as error:
+                raise _invalid(field, str(error)) from None
+            except ValidationError as error:
+                first = error.errors()[0]
+                path = ".".join(str(key) for key in first["loc"])
+                where = [f"{path} = {changes[path]!r}" if path in changes else path]
+                if field == "overrides":   # the material is the same in every test
+                    where.append(f"on the {test} test ({SUITE_PRESETS[test]})")
+                place = " ".join(part for part in where if part)
+                raise _invalid(field, f"{place}: {first['msg']}" if place
+                               else first["msg"]) from None
+    return suite_specs(body.material, tests, body.overrides)
+
+
 def _points(body: StudyCreate) -> list[tuple[str, SpecimenSpec]]:
     """seeds and sweep points (the convergence plan comes from mesocrete.studies.grid)."""
     if body.kind == "seeds":
@@ -91,6 +136,14 @@ def submit_study(body: StudyCreate, session: SessionDep, queue: QueueDep,
     """Queue every point of the study as a run (archived identical runs are reused). All
     or nothing: a point over a limit refuses the study before anything is queued, and the
     study is archived with its runs in one transaction."""
+    if body.kind == "lab":
+        plan = [(test, spec, []) for test, spec in _lab_specs(body).items()]
+    else:
+        if body.spec is None:
+            raise _invalid("spec", f"a {body.kind} study needs a spec")
+        given = [name for name in LAB_FIELDS if name in body.model_fields_set]
+        if given:
+            raise _invalid(given[0], f"{', '.join(given)}: only a lab study takes them")
     if body.kind == "convergence":
         try:
             grid = convergence_grid(body.spec, quick=body.quick)
@@ -100,14 +153,16 @@ def submit_study(body: StudyCreate, session: SessionDep, queue: QueueDep,
             first = error.errors()[0]["msg"] if isinstance(error, ValidationError) else str(error)
             raise _invalid("spec", f"the convergence grid of this spec is not valid: {first}") from None
         plan = [(p.label, p.spec, list(p.roles)) for p in grid.points]
-    else:
+    elif body.kind != "lab":
         plan = [(label, spec, []) for label, spec in _points(body)]
     if len(plan) > MAX_STUDY_RUNS:
         raise _invalid("kind", f"the study has {len(plan)} runs; at most {MAX_STUDY_RUNS}")
     study_id = str(uuid.uuid4())
-    label = body.name or body.spec.name or body.kind
+    # A lab study has no base spec: its first test's spec stands for it.
+    base = body.spec if body.spec is not None else plan[0][1]
+    label = body.name or (body.spec.name if body.spec is not None else None) or body.kind
     study = crud.new_study(study_id=study_id, kind=body.kind, name=body.name,
-                           base_spec_hash=body.spec.spec_hash(), client=caller.client,
+                           base_spec_hash=base.spec_hash(), client=caller.client,
                            points=[{"label": point_label, "roles": roles}
                                    for point_label, _, roles in plan])
     try:
@@ -162,14 +217,17 @@ def get_study(study_id: Annotated[str, Path(max_length=64)], session: SessionDep
         members.append(StudyRun(label=point["label"], roles=point["roles"], id=run.id,
                                 url=run_url(run.id), status=run.status,
                                 summary=run.summary))
-    statistics = pareto = None
+    statistics = pareto = results = validation = None
     if study.kind == "convergence":
         pareto = _evaluate_convergence(session, members, runs)
     elif study.kind == "seeds":
         statistics = _seed_statistics(members)
+    elif study.kind == "lab":
+        results, validation = _lab_report(members, runs)
     return StudyPublic(id=study.id, kind=study.kind, name=study.name, count=len(members),
                        finished=sum(m.status == "finished" for m in members), runs=members,
-                       statistics=statistics, pareto=pareto)
+                       statistics=statistics, pareto=pareto, results=results,
+                       validation=validation)
 
 
 @router.post("/{study_id}/cancel", response_model=StudyPublic,
@@ -193,6 +251,27 @@ def cancel_study(study_id: Annotated[str, Path(max_length=64)], session: Session
             cancel_run(session, run=run, queue=queue, settings=settings, actor=caller.client,
                        views=request.app.state.run_views)
     return get_study(study_id, session, caller)
+
+
+def _lab_report(members: list[StudyRun], runs) -> tuple[list[LabResult] | None,
+                                                         list[ValidationRow] | None]:
+    """The lab study's table over its finished runs (lab_suite.suite_table) and, once
+    every run has ended, the validation rows of those whose own result exists."""
+    finished = [(member, SuiteRun(member.label, crud.run_spec(runs[member.id]), member.summary,
+                                  curve={}))
+                for member in members if member.status == "finished" and member.summary]
+    if not finished:
+        return None, None
+    rows = plain_json(suite_table([run for _, run in finished]))
+    results = [LabResult(id=member.id, **row) for (member, _), row in zip(finished, rows)]
+    validation = None
+    if all(member.status in ENDED for member in members):
+        # A result the archive holds as null (a NaN) has nothing to be compared with.
+        usable = [run for (_, run), row in zip(finished, rows)
+                  if row["value"] is not None and row["peak_stress_mpa"] is not None]
+        if usable:
+            validation = [ValidationRow(**row) for row in plain_json(validation_rows(usable))]
+    return results, validation
 
 
 def _seed_statistics(members: list[StudyRun]) -> dict[str, dict] | None:
