@@ -253,7 +253,7 @@ class StudyCreate(BaseModel):
                     "(e.g. materials.mortar.tensile_strength_mpa: 4.0); empty: the default "
                     "concrete of the presets.")
     tests: list[LabTest] = Field(
-        default_factory=lambda: list(LAB_DEFAULT_TESTS), min_length=1,
+        list(LAB_DEFAULT_TESTS), min_length=1,
         max_length=len(SUITE_PRESETS),
         description="lab: the tests to run, each on its preset (" + ", ".join(
             f"{test} {name}" for test, name in SUITE_PRESETS.items()) + ").")

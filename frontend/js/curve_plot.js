@@ -76,24 +76,37 @@ export function plotRunCurve(target, curve, frames, { reference, view = STRESS_S
   target.framePoints = new Map(frames.map((f, k) => [f.index, points[k]]));
   target.curveStrain = curve.data.strain;
   target.frameStrain = frames.map((f) => f.strain);
+  const [line, ...extras] = viewTraces(curve, view);
   const traces = [
-    { name: view.name || "curve", x: curve.data[view.x], y: curve.data[view.y], mode: "lines",
-      line: { color: "#2b5d8a", width: 2 }, hovertemplate: hover(view) },
+    line,
     { name: "frames", x: points.map((p) => p[0]), y: points.map((p) => p[1]), mode: "markers",
       marker: { color: "#9aa6b2", size: 6 }, hovertemplate: `frame %{customdata}<br>${hover(view)}`,
       customdata: frames.map((f) => f.index) },
     { name: "current frame", x: [], y: [], mode: "markers",
       marker: { color: "#d0001a", size: 13, line: { color: "#fff", width: 2 } }, hoverinfo: "skip" },
   ];
-  for (const extra of view.extra || []) {
-    traces.push({ name: extra.name, x: curve.data[view.x], y: curve.data[extra.y], mode: "lines",
-                  line: { color: "#c0392b", width: 2, dash: "dot" }, hovertemplate: hover(view, `${extra.name}<br>`) });
-  }
+  traces.push(...extras);
   if (reference && view.x === "strain" && view.y === "stress_mpa") {
     traces.push({ name: `paper ${reference.preset}`, x: [reference.strain], y: [reference.stress_mpa], mode: "markers",
                   marker: { symbol: "star", size: 14, color: "#222" } });
   }
   return window.Plotly.newPlot(target, traces, layoutOf(view), CONFIG);
+}
+
+// The curve of `view` and its extra columns (biaxial σ2).
+function viewTraces(curve, view) {
+  return [
+    { name: view.name || "curve", x: curve.data[view.x], y: curve.data[view.y], mode: "lines",
+      line: { color: "#2b5d8a", width: 2 }, hovertemplate: hover(view) },
+    ...(view.extra || []).map((extra) => ({
+      name: extra.name, x: curve.data[view.x], y: curve.data[extra.y], mode: "lines",
+      line: { color: "#c0392b", width: 2, dash: "dot" }, hovertemplate: hover(view, `${extra.name}<br>`) })),
+  ];
+}
+
+// Only the curve of `view` (a lab study's test beside the others: no frames).
+export function plotCurveView(target, curve, view) {
+  return window.Plotly.newPlot(target, viewTraces(curve, view), layoutOf(view), CONFIG);
 }
 
 export function moveMarker(target, frame) {

@@ -127,3 +127,15 @@ export const PLATE_ROLES = {
   driven: { color: "#1f4e79", text: "driven (displacement control)" },
   servo: { color: "#b5651d", text: "servo (holds the lateral stress)" },
 };
+
+// A lab study's entries (mesocrete.studies.lab_suite.SUITE_PRESETS): a test, or
+// biaxial-0.5 (the biaxial test at σ2/σ1 = 0.5).
+export function suiteTest(name) {
+  return name === "biaxial-0.5" ? "biaxial" : name;
+}
+
+export function suiteLabel(name) {
+  if (name === "biaxial-0.5") return `${testLabel("biaxial")}, σ2/σ1 = 0.5`;
+  if (name === "biaxial") return `${testLabel("biaxial")}, σ2/σ1 = 1`;
+  return testLabel(name);
+}

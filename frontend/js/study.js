@@ -2,12 +2,15 @@
 // their runs' status and results, polled until every run has ended; for a seed study the
 // mean, spread and standard error (computed by the API), and a plot of strength and strain
 // at peak per point; for a convergence study each run's error against its reference over
-// its time for that question, with the Pareto front the API computed joined.
+// its time for that question, with the Pareto front the API computed joined; for a lab
+// study (the lab tests of one material) each test's curve on its own axes side by side,
+// each test's own result and the validation table (both computed by the API).
 // "Compare the finished runs" opens their curves on the Compare page.
 
 import { api } from "./api.js";
-import { loadPlotly, purgePlot } from "./curve_plot.js";
+import { loadPlotly, plotCurveView, purgePlot } from "./curve_plot.js";
 import { el, errorText, fixed, number } from "./format.js";
+import { curveViews, suiteLabel, suiteTest } from "./lab_tests.js";
 
 const POLL_MS = 1500;
 const ENDED = new Set(["finished", "failed", "canceled"]);
@@ -20,6 +23,7 @@ const KIND_TEXT = {
   seeds: "The same specimen over several geometry seeds (aggregate layouts)",
   sweep: "One spec field over a list of values",
   convergence: "Speed against error: cell size, load increment, tolerance and time-step safety",
+  lab: "The lab tests of one material, side by side",
 };
 
 export async function mount(container, { arg }) {
@@ -30,11 +34,14 @@ export async function mount(container, { arg }) {
   const statistics = el("div", { id: "study-statistics-holder" });
   const plot = el("div", { id: "study-plot", class: "curve-plot wide", role: "figure",
                            "aria-label": "Strength and strain at peak of each point of the study" });
+  const lab = el("div", { id: "study-lab" });
   const points = el("div", { id: "study-points-holder" });
-  container.append(heading, message, links, statistics, plot, points);
+  container.append(heading, message, links, statistics, lab, plot, points);
   let timer = null;
   let stopped = false;
   let drawn = "";
+  // A lab study's figures, one per run (built once; each drawn when its run finishes).
+  const labFigures = new Map();
 
   async function load() {
     let study;
@@ -66,6 +73,11 @@ export async function mount(container, { arg }) {
       : "");
     statistics.replaceChildren(study.statistics ? statisticsTable(study.statistics) : "");
     points.replaceChildren(pointsTable(study));
+    if (study.kind === "lab") {
+      plot.hidden = true;
+      renderLab(study);
+      return;
+    }
     // Polling re-renders the tables; the plot is redrawn only when a run has finished.
     const key = finishedIds.join(",");
     if (!finishedIds.length || key === drawn) return;
@@ -77,8 +89,88 @@ export async function mount(container, { arg }) {
     }, (error) => plot.replaceChildren(el("p", { class: "error", text: errorText(error) })));
   }
 
+  function renderLab(study) {
+    if (!labFigures.size) {
+      const grid = el("div", { class: "lab-curves", id: "lab-curves" });
+      for (const run of study.runs) {
+        const status = el("span", { class: "badge" });
+        const target = el("div", { class: "curve-plot", role: "figure", "data-name": run.label,
+                                   "aria-label": `${suiteLabel(run.label)}: the curve of its run` });
+        grid.append(el("figure", { class: "lab-curve", "data-name": run.label },
+          el("figcaption", {}, el("a", { href: `#/run/${run.id}`, text: suiteLabel(run.label) }), " ", status),
+          target));
+        labFigures.set(run.id, { status, target, drawn: false });
+      }
+      lab.replaceChildren(el("h2", { text: "Each test on its own axes" }), grid,
+                          el("div", { id: "lab-results-holder" }), el("div", { id: "lab-validation-holder" }));
+    }
+    for (const run of study.runs) {
+      const figure = labFigures.get(run.id);
+      if (!figure) continue;
+      figure.status.className = `badge status-${run.status}`;
+      figure.status.textContent = run.status;
+      if (run.status === "finished" && !figure.drawn) {
+        figure.drawn = true;
+        drawLabCurve(figure.target, run);
+      }
+    }
+    lab.querySelector("#lab-results-holder").replaceChildren(study.results ? labResultsTable(study.results) : "");
+    lab.querySelector("#lab-validation-holder").replaceChildren(
+      study.validation ? validationTable(study.validation)
+        : study.results ? el("p", { class: "help", id: "lab-validation-pending", text: "The validation table follows once every run has ended." }) : "");
+  }
+
+  async function drawLabCurve(target, run) {
+    try {
+      const [curve] = await Promise.all([api.curve(run.id), loadPlotly()]);
+      if (stopped) return;
+      const test = (run.summary && run.summary.test) || suiteTest(run.label);
+      await plotCurveView(target, curve, curveViews(test, curve)[0]);
+    } catch (error) {
+      if (!stopped) target.replaceChildren(el("p", { class: "error", text: `Could not draw the curve: ${errorText(error)}` }));
+    }
+  }
+
   await load();
-  return () => { stopped = true; clearTimeout(timer); purgePlot(plot); };
+  return () => {
+    stopped = true;
+    clearTimeout(timer);
+    purgePlot(plot);
+    labFigures.forEach((figure) => purgePlot(figure.target));
+  };
+}
+
+// Each finished test's own result (the API's lab_suite.suite_table).
+function labResultsTable(results) {
+  return el("section", {},
+    el("h2", { text: "Results" }),
+    el("table", { class: "compare-table", id: "lab-results" },
+      el("thead", {}, el("tr", {}, ["Test", "Preset", "Result", "Value", "Peak stress (MPa)", "Wall time (s)", "Warnings"]
+        .map((t) => el("th", { scope: "col", text: t })))),
+      el("tbody", {}, results.map((row) => el("tr", { "data-name": row.name },
+        el("td", {}, el("a", { href: `#/run/${row.id}`, text: suiteLabel(row.name) })),
+        el("td", { text: row.preset || "–" }),
+        el("td", { text: row.result }),
+        el("td", { class: "num", text: number(row.value, 4) }),
+        el("td", { class: "num", text: fixed(row.peak_stress_mpa, 2) }),
+        el("td", { class: "num", text: number(row.wall_time_s, 3) }),
+        el("td", { class: "num", text: String(row.warnings) }))))));
+}
+
+// Each result against what it should be near (the API's lab_suite.validation_rows).
+function validationTable(rows) {
+  return el("section", {},
+    el("h2", { text: "Validation" }),
+    el("table", { class: "compare-table", id: "lab-validation" },
+      el("thead", {}, el("tr", {}, ["Quantity", "Model", "Reference", "Model / reference", "Reference is", "Note"]
+        .map((t) => el("th", { scope: "col", text: t })))),
+      el("tbody", {}, rows.map((row) => el("tr", {},
+        el("th", { scope: "row", text: row.quantity }),
+        el("td", { class: "num", text: number(row.model, 3) }),
+        el("td", { class: "num", text: number(row.reference, 3) }),
+        el("td", { class: "num", text: number(row.ratio, 3) }),
+        el("td", { text: row.source }),
+        el("td", { text: row.note || "" }))))));
 }
 
 function statisticsTable(statistics) {
