@@ -112,8 +112,13 @@ def _lab_specs(body: StudyCreate) -> dict[str, SpecimenSpec]:
                 if field == "overrides":   # the material is the same in every test
                     where.append(f"on the {test} test ({SUITE_PRESETS[test]})")
                 place = " ".join(part for part in where if part)
-                raise _invalid(field, f"{place}: {first['msg']}" if place
-                               else first["msg"]) from None
+                message = first["msg"].removeprefix("Value error, ")
+                raise _invalid(field, f"{place}: {message}" if place else message) from None
+            except (ArithmeticError, TypeError) as error:
+                # As RunCreate's spec: absurd numbers that break a validator's arithmetic
+                # (a cell size whose square underflows to 0) are a 422, never a 500.
+                raise _invalid(field, f"invalid specimen for the {test} test: "
+                                      f"{error or type(error).__name__}") from None
     return suite_specs(body.material, tests, body.overrides)
 
 
