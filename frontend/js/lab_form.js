@@ -76,7 +76,7 @@ export function labStudyForm(components) {
       el("p", { class: "group-help", text: "The mix every test is run on (the presets' own concrete by default)." }),
       materialFields),
     el("fieldset", { class: "group" }, el("legend", { text: "Tests" }),
-      el("p", { class: "group-help", text: study.tests.description || "" }),
+      el("p", { class: "group-help", text: (study.tests.description || "").replace(/^lab: t/, "T") }),
       el("div", { class: "test-choices", role: "group", "aria-label": "Tests" }, boxes), testsError),
     el("fieldset", { class: "group" }, el("legend", { text: "Runs" }), cellField,
       el("div", { class: "field" }, el("label", { for: "lab-name", text: "Study name" }), name)),

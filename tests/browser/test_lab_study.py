@@ -111,6 +111,7 @@ def test_the_studies_page_form_submits_a_lab_study(page, live):
     error.wait_for()
     assert "materials.mortar.poisson_ratio = 0.6: Input should be less than 0.5" in error.inner_text()
     assert "#/studies" in page.url
+    screenshot(page, "studies-lab-form", full_page=True)
 
     page.get_by_label("Mortar Poisson's ratio ν").fill("0.2")
     page.get_by_label("Mortar tensile strength f_t").fill(f"{3 + random.randrange(1000) / 1e4:.4f}")
