@@ -140,7 +140,9 @@ def validation_rows(runs: Sequence[SuiteRun], sensitivities: dict | None = None)
         own = 0.5 * m.mortar.tensile_strength_mpa * m.crack_width_max_mm * 1000.0
         rows.append(_row("fracture energy G_F (N/m)", g_f, own,
                          "the spring law's own ½ f_t w_max",
-                         f"run to {run.spec.loading.stop_stress_fraction:g} × peak load"))
+                         f"run to {run.spec.loading.stop_stress_fraction:g} × peak load"
+                         if run.spec.loading.deliver == "full"
+                         else f"run only to '{run.spec.loading.deliver}': incomplete"))
         if f_c:
             rows.append(_row("fracture energy G_F (N/m)", g_f,
                              MC2010_GF_COEFFICIENT * f_c ** MC2010_GF_EXPONENT,
