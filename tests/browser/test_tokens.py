@@ -41,7 +41,7 @@ def test_a_private_archive_asks_for_a_token_and_downloads_with_it(browser, tmp_p
         page.goto(f"/#/run/{run_id}")
         page.wait_for_selector("#downloads a")
         assert len(prompts) == 1 and "access token" in prompts[0]
-        link = page.get_by_role("link", name="Stress-strain curve (CSV)")
+        link = page.get_by_role("link", name="Curve, every column (CSV)")
         with page.expect_download() as download:
             link.click()
         saved = Path(download.value.path()).read_text()
