@@ -214,6 +214,13 @@ class Loading(_Model):
                     "'bending' (notched three-point bending of a width_mm × height_mm "
                     "beam) or 'biaxial' (square specimen, plates on all four sides, "
                     "lateral stress = stress_ratio × axial stress). docs/LAB_TESTS.md.")
+    control: Literal["displacement", "cmod"] = Field(
+        "displacement",
+        description="What the loading increases steadily: 'displacement' (the driven "
+                    "plate's) or, for the bending test, 'cmod' (the crack-mouth opening: "
+                    "the loading head follows it, backwards if the beam snaps back; "
+                    "explicit method only). With 'cmod' the increments (strain_increment "
+                    "× height) are CMOD increments.")
     stress_ratio: float | None = Field(
         None, ge=0, le=1,
         description="Biaxial only: lateral / axial compressive stress σ2/σ1, held "
@@ -396,6 +403,14 @@ class SpecimenSpec(_Model):
             if g.bearing_width_mm > 0.5 * g.span_mm:
                 raise ValueError(f"geometry.bearing_width_mm ({g.bearing_width_mm:g} mm) "
                                  f"must be at most half the span ({g.span_mm:g} mm)")
+        if self.loading.control == "cmod":
+            if test != "bending":
+                raise ValueError("loading.control 'cmod' is used only by the bending test, "
+                                 f"not by '{test}'")
+            if self.solver.method == "implicit":
+                raise ValueError("CMOD control moves the loading head as a servo inside the "
+                                 "relaxation, which only the explicit method has: use "
+                                 "solver.method 'explicit'")
         if test == "biaxial" and self.solver.method == "implicit":
             raise ValueError("the biaxial test holds its lateral stress with a "
                              "stress-controlled plate, which only the explicit method "

@@ -162,6 +162,9 @@ def test_each_test_fills_its_own_defaults():
     ({"loading": {"test": "biaxial"}, "solver": {"method": "implicit"}},
      "only the explicit method supports"),
     ({"loading": {"test": "shear"}}, "loading.test"),
+    ({"loading": {"control": "cmod"}}, "loading.control 'cmod' is used only by the bending test"),
+    ({"loading": {"test": "bending", "control": "cmod"}, "solver": {"method": "implicit"},
+      "geometry": {"width_mm": 400, "height_mm": 100}}, "which only the explicit method has"),
 ])
 def test_test_fields_are_checked(sections, expected):
     assert expected in error_text(**sections)

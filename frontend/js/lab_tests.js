@@ -20,6 +20,7 @@ export const TEST_FIELDS = {
   "geometry.notch_depth_mm": ["bending"],
   "geometry.bearing_width_mm": ["splitting", "bending"],
   "loading.stress_ratio": ["biaxial"],
+  "loading.control": ["bending"],
 };
 
 // The form's labels of the geometry fields where a test reads them differently.

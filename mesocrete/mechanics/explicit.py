@@ -47,11 +47,16 @@ def relax(network: Network, state: SolverState, timestep: TimeStep, *, max_steps
           ramp_steps: int = 0, plate_step: float = 0.0, tolerance: float,
           reaction_floor: float = 0.0, check_every: int, damping: float,
           skip_balanced: bool = False,
-          energy_limit_factor: float = ENERGY_LIMIT_FACTOR) -> tuple[int, int, float]:
+          energy_limit_factor: float = ENERGY_LIMIT_FACTOR,
+          cmod_gain: float = 0.0, cmod_target: np.ndarray | None = None,
+          move_max: float = 0.0) -> tuple[int, int, float]:
     """One call of the relaxation kernel; returns (steps, status, residual ratio).
 
     Converged: out-of-balance norm ≤ tolerance · max(|plate reaction|, reaction_floor).
+    cmod_gain > 0: CMOD control (kernels.relax), plate_step then raises the CMOD target.
     """
+    if cmod_target is None:
+        cmod_target = np.zeros(1)
     n = network
     s = state
     threads = numba.get_num_threads()
@@ -59,7 +64,8 @@ def relax(network: Network, state: SolverState, timestep: TimeStep, *, max_steps
     try:
         return kernels.relax(
             max_steps, ramp_steps, plate_step, n.driven, n.drive, n.servo_body,
-            n.servo_direction, n.servo_ratio, tolerance, reaction_floor, check_every,
+            n.servo_direction, n.servo_ratio, n.cmod_cells, n.cmod_y, cmod_gain,
+            cmod_target, move_max, tolerance, reaction_floor, check_every,
             energy_limit_factor,
             n.body_a, n.body_b, n.lever_a, n.lever_b, n.normal, n.kn, n.ks, n.law,
             n.tensile_force, n.yield_deformation, n.cohesion, n.tan_friction, n.tan_residual,
@@ -82,6 +88,31 @@ def check_status(status: int, steps: int, timestep: TimeStep) -> None:
             f"kinetic energy grew beyond {ENERGY_LIMIT_FACTOR:g}× the work put in after "
             f"{steps} steps: the time step ({timestep.dt:.4g}) is above the stable limit "
             f"of this network (computed bound {timestep.stable_limit:.4g})")
+
+
+#: CMOD control: fraction of the CMOD error (as head displacement, by the elastic ratio)
+#: the loading head moves per step (docs/LAB_TESTS.md).
+CMOD_SERVO_GAIN = 0.01
+
+
+def elastic_cmod_ratio(network: Network) -> float:
+    """CMOD per unit control displacement of the uncracked beam (sparse direct solve)."""
+    import scipy.sparse.linalg as spla
+
+    from .stiffness import assemble_stiffness, free_dofs
+
+    stiffness = assemble_stiffness(network)
+    size = 3 * network.n_bodies
+    u = np.zeros(size)
+    u[3 * network.driven[:, None] + np.arange(3)] = network.drive
+    free = free_dofs(network)
+    fixed = np.setdiff1d(np.arange(size), free)
+    u[free] = spla.spsolve(stiffness[free][:, free].tocsc(), -stiffness[free][:, fixed] @ u[fixed])
+    ratio = network.cmod(u.reshape(-1, 3))
+    if not ratio > 0:
+        raise SolverError(f"the notch mouth does not open under the load (CMOD per unit "
+                          f"deflection {ratio:.3g}): CMOD control needs a notched beam")
+    return ratio
 
 
 class ExplicitMethod:
@@ -111,6 +142,12 @@ class ExplicitMethod:
         self.plate_step_max = (self.solver.plate_step_fraction * float(np.median(cracking))
                                * step_ratio)
         self.total_steps = 0
+        # CMOD control: the head moves CMOD_SERVO_GAIN of the CMOD error per step, turned
+        # into head displacement by the beam's elastic ratio
+        self.cmod_gain = 0.0
+        self.cmod_target = np.zeros(1)
+        if spec.loading.control == "cmod":
+            self.cmod_gain = CMOD_SERVO_GAIN / elastic_cmod_ratio(network)
 
     def advance(self, plate_step: float, reaction_floor: float) -> IncrementOutcome:
         """Ramp the driven plates by plate_step (mm) of control, then relax."""
@@ -123,7 +160,9 @@ class ExplicitMethod:
             max_steps=ramp_steps + self.solver.max_iterations, ramp_steps=ramp_steps,
             plate_step=plate_step / ramp_steps, tolerance=self.solver.tolerance,
             reaction_floor=reaction_floor, check_every=self.solver.check_every,
-            damping=self.solver.damping, skip_balanced=self.solver.skip_balanced)
+            damping=self.solver.damping, skip_balanced=self.solver.skip_balanced,
+            cmod_gain=self.cmod_gain, cmod_target=self.cmod_target,
+            move_max=self.plate_step_max)
         self.total_steps += steps
         check_status(status, self.total_steps, self.timestep)
         return IncrementOutcome(converged=status == kernels.STATUS_CONVERGED, advanced=True,

@@ -217,9 +217,20 @@ def servo_step(body, direction, ratio, reaction, mass, damping, dt, displacement
     kinetic[body] = 0.5 * mass * v_new * v_new
 
 
+@njit(cache=True, inline="always")
+def crack_mouth(displacement, cells, heights):
+    """CMOD of the bending beam: the x-displacement of the right cell's point on the
+    bottom face minus the left one's (u + θ·y_c for a rigid body at height y_c)."""
+    a = cells[0]
+    b = cells[1]
+    return ((displacement[b, 0] + displacement[b, 2] * heights[1])
+            - (displacement[a, 0] + displacement[a, 2] * heights[0]))
+
+
 @njit(cache=True)
 def relax(max_steps, ramp_steps, plate_step, driven, drive, servo, servo_direction,
-          servo_ratio, tolerance, reaction_floor, check_every, energy_limit_factor,
+          servo_ratio, cmod_cells, cmod_heights, cmod_gain, cmod_target, move_max,
+          tolerance, reaction_floor, check_every, energy_limit_factor,
           # network
           body_a, body_b, lever_a, lever_b, normal, kn, ks, law, tensile_force,
           yield_deformation, cohesion, tan_friction, tan_residual, crack_width_max, slip_max,
@@ -233,6 +244,12 @@ def relax(max_steps, ramp_steps, plate_step, driven, drive, servo, servo_directi
     reaction|, reaction_floor) (the solver passes the peak reaction reached so far as the
     floor). servo ≥ 0: that plate is pushed along servo_direction with servo_ratio·R and
     moves as a free body (its mass mass[servo, 0]); its out-of-balance force counts.
+
+    CMOD control (cmod_gain > 0): plate_step raises the CMOD target cmod_target[0]
+    (1-element, in/out) instead of moving the plates; every step the driven plates move by
+    cmod_gain × (target − CMOD), at most move_max, backwards too (an integral servo, as a
+    testing machine's closed loop); converged also needs |target − CMOD| ≤ tolerance ×
+    |target|.
 
     skip_balanced (paper §4 step 7): at every check, a free body whose own out-of-balance
     force is below tolerance·scale/(3·sqrt(n_free)), scale being the criterion's reaction
@@ -252,13 +269,20 @@ def relax(max_steps, ramp_steps, plate_step, driven, drive, servo, servo_directi
             n_free += 1
     for i in range(len(active)):
         active[i] = 1
+    cmod_error = 0.0
     for step in range(max_steps):
         moving = step < ramp_steps
         reaction_before = control_reaction(body_force, driven, drive)
-        if moving:
+        move = plate_step if moving else 0.0
+        if cmod_gain > 0.0:
+            if moving:
+                cmod_target[0] += plate_step
+            cmod_error = cmod_target[0] - crack_mouth(displacement, cmod_cells, cmod_heights)
+            move = min(max(cmod_gain * cmod_error, -move_max), move_max)
+        if move != 0.0:
             for k in range(len(driven)):
                 for c in range(3):
-                    displacement[driven[k], c] += plate_step * drive[k, c]
+                    displacement[driven[k], c] += move * drive[k, c]
         spring_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks, law,
                       tensile_force, yield_deformation, cohesion, tan_friction,
                       tan_residual, crack_width_max, slip_max, active, opening, plastic_n,
@@ -268,10 +292,10 @@ def relax(max_steps, ramp_steps, plate_step, driven, drive, servo, servo_directi
                              damping, dt, displacement, velocity, body_force, residual_sq,
                              damping_work, kinetic)
         reaction = control_reaction(body_force, driven, drive)
-        if moving:
+        if move != 0.0:
             # The loading agent holds the plates against the springs' reaction R: its
             # work is R·Δc.
-            external_work[0] += 0.5 * (reaction_before + reaction) * plate_step
+            external_work[0] += 0.5 * (reaction_before + reaction) * move
         if servo >= 0:
             servo_step(servo, servo_direction, servo_ratio, reaction, mass[servo, 0],
                        damping, dt, displacement, velocity, body_force, residual_sq,
@@ -290,7 +314,9 @@ def relax(max_steps, ramp_steps, plate_step, driven, drive, servo, servo_directi
                 return steps, STATUS_ENERGY_GROWTH, ratio
             scale = max(abs(reaction), reaction_floor)
             ratio = residual / scale if scale > 0.0 else residual
-            if steps >= ramp_steps and ratio <= tolerance:
+            mouth_settled = (cmod_gain <= 0.0
+                             or abs(cmod_error) <= tolerance * abs(cmod_target[0]))
+            if steps >= ramp_steps and ratio <= tolerance and mouth_settled:
                 status = STATUS_CONVERGED
                 break
             if skip_balanced:

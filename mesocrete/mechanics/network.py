@@ -25,7 +25,7 @@ import numpy as np
 from ..geometry.mesh import FACET_AGGREGATE, FACET_INTERFACE, PHASE_AGGREGATE, Mesh
 from ..spec import SpecimenSpec
 from .laws import LAW_ELASTIC, LAW_SOFTENING, tan_deg
-from .setups import ROLE_DRIVEN, ROLE_SERVO, plate_edges, setup_of
+from .setups import ROLE_DRIVEN, ROLE_SERVO, cmod_cells, plate_edges, setup_of
 
 GAUSS_OFFSET = 0.5 / np.sqrt(3.0)  # integration points at ±b/(2√3) from the midpoint
 PLATE_POISSON = 0.3
@@ -80,6 +80,10 @@ class Network:
     #   (3,) the direction it is pushed in; the force is servo_ratio × control reaction
     servo_ratio: float = 0.0
     plate_names: tuple[str, ...] = ()
+    #: bending: the two cells beside the notch mouth (left, right; −1 without a notch) and
+    #: their centroids' heights: CMOD = (u + θ·y)_right − (u + θ·y)_left at y = 0
+    cmod_cells: np.ndarray = field(default_factory=lambda: np.full(2, -1, np.int64))
+    cmod_y: np.ndarray = field(default_factory=lambda: np.zeros(2))
 
     @property
     def n_bodies(self) -> int:
@@ -98,6 +102,12 @@ class Network:
     def top_plate(self) -> int:
         """The (first) driven plate: compression's and tension's top plate."""
         return int(self.driven[0])
+
+    def cmod(self, displacement: np.ndarray) -> float:
+        """Crack-mouth opening (mm) of a bending beam at these body displacements."""
+        (a, b), (ya, yb) = self.cmod_cells, self.cmod_y
+        return float((displacement[b, 0] + displacement[b, 2] * yb)
+                     - (displacement[a, 0] + displacement[a, 2] * ya))
 
     def control_reaction(self, body_force: np.ndarray) -> float:
         """R = −Σ drive·(force of the springs on each driven plate): the force doing
@@ -217,6 +227,7 @@ def build_network(mesh: Mesh, spec: SpecimenSpec) -> Network:
     offsets, index, is_b = _body_edge_csr(body_a, body_b, n_bodies)
     driven = setup.index(ROLE_DRIVEN)
     servo = setup.index(ROLE_SERVO)
+    mouth = cmod_cells(mesh) if setup.test == "bending" else None
 
     return Network(
         n_cells=n_cells, n_facets=n_facets, centroid=centroid, lever=lever,
@@ -233,7 +244,10 @@ def build_network(mesh: Mesh, spec: SpecimenSpec) -> Network:
         servo_direction=(np.array(setup.plates[servo[0]].drive, np.float64) if servo
                          else np.zeros(3)),
         servo_ratio=setup.servo_ratio,
-        plate_names=tuple(p.name for p in setup.plates))
+        plate_names=tuple(p.name for p in setup.plates),
+        cmod_cells=np.array(mouth[:2] if mouth else (-1, -1), np.int64),
+        cmod_y=(mesh.centroid[list(mouth[:2]), 1].astype(np.float64) if mouth
+                else np.zeros(2)))
 
 
 def _body_edge_csr(body_a, body_b, n_bodies):

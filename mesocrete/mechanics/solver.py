@@ -29,7 +29,7 @@ from .implicit import ImplicitMethod
 from .laws import LAW_SOFTENING
 from .network import Network
 from .result import Frame, curve_columns
-from .setups import Setup, cmod_cells, setup_of
+from .setups import Setup, setup_of
 from .state import IncrementOutcome, SolverError, SolverState
 from .stiffness import TimeStep
 from .stop_rule import MODULUS_INCREMENTS, StopRule
@@ -320,18 +320,13 @@ class _Measures:
         self.stress_area = 1.0 / setup.stress_factor
         if setup.test in ("compression", "tension", "biaxial"):
             self.stress_area = mesh.width * mesh.thickness
-        self.cmod = cmod_cells(mesh) if setup.test == "bending" else None
+        self.has_cmod = bool(network.cmod_cells[0] >= 0)
         self.lateral_area = mesh.height * mesh.thickness
 
     def extra(self, state: SolverState) -> dict:
         n, extra = self.network, {}
-        if self.cmod is not None:
-            left, right, x = self.cmod
-            u = state.displacement
-            # x-displacement of each cell's point (x, 0): u − θ·(0 − y_c)
-            ux_left = u[left, 0] + u[left, 2] * n.centroid[left, 1]
-            ux_right = u[right, 0] + u[right, 2] * n.centroid[right, 1]
-            extra["cmod_mm"] = float(ux_right - ux_left)
+        if self.has_cmod:
+            extra["cmod_mm"] = n.cmod(state.displacement)
         if n.servo_body >= 0:
             pushed = -float(np.dot(n.servo_direction, state.body_force[n.servo_body]))
             extra["lateral_stress_mpa"] = pushed / self.lateral_area

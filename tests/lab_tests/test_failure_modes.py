@@ -175,3 +175,20 @@ def test_lab_runs_are_bitwise_identical_on_one_and_two_threads(test):
     one, two = _run_with_threads(spec, 1), _run_with_threads(spec, 2)
     assert (one["threads"], two["threads"]) == (1, 2) and one["peak"] > 0
     assert one["digest"] == two["digest"]
+
+
+def test_cmod_control_opens_the_notch_steadily():
+    """CMOD control (the loading head a servo on the crack mouth): the mouth opens at every
+    increment, the head may move back, the peak is the displacement-controlled one within a
+    few per cent and the energy still balances."""
+    geometry = {"width_mm": 60.0, "height_mm": 20.0, "span_mm": 54.0}
+    loading = {**LOADING["bending"], "n_frames": 3}
+    by_head = simulate(small_spec("bending", geometry=geometry, loading=loading))
+    by_mouth = simulate(small_spec("bending", geometry=geometry,
+                                   loading={**loading, "control": "cmod"}))
+    cmod = by_mouth.curve["cmod_mm"]
+    assert np.all(np.diff(cmod) > 0), "the crack mouth closed under CMOD control"
+    assert by_mouth.summary["peak_stress_mpa"] == pytest.approx(
+        by_head.summary["peak_stress_mpa"], rel=0.05)
+    assert by_mouth.curve["force_n"][-1] < 0.2 * by_mouth.summary["peak_force_n"]
+    check_energy(by_mouth)

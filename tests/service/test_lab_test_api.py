@@ -119,7 +119,8 @@ def test_the_cost_estimate_counts_the_disc_cells():
 
 #: A valid value of each test-only field, on a geometry every test accepts it with.
 FIELD_VALUES = {"geometry.span_mm": 54, "geometry.notch_depth_mm": 8,
-                "geometry.bearing_width_mm": 4, "loading.stress_ratio": 0.5}
+                "geometry.bearing_width_mm": 4, "loading.stress_ratio": 0.5,
+                "loading.control": "cmod"}
 GEOMETRY = {"splitting": {"width_mm": 60, "height_mm": 60}}
 
 
