@@ -59,6 +59,13 @@ def _square_axes(figure: go.Figure, title: str) -> None:
                          xaxis={"title": "x (mm)"}, template="plotly_white")
 
 
+def facet_lines(endpoints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """x, y of edges (n, 2, 2) as one polyline with NaN breaks (one plotly trace)."""
+    gap = np.full(len(endpoints), np.nan)
+    return (np.column_stack([endpoints[:, 0, 0], endpoints[:, 1, 0], gap]).ravel(),
+            np.column_stack([endpoints[:, 0, 1], endpoints[:, 1, 1], gap]).ravel())
+
+
 def crack_figure(result: SimulationResult, frame: Frame, title: str) -> go.Figure:
     """Facets drawn by crack opening, in a few width classes (one trace each)."""
     mesh = result.mesh
@@ -80,9 +87,7 @@ def crack_figure(result: SimulationResult, frame: Frame, title: str) -> go.Figur
         chosen = np.flatnonzero((width >= edges[k]) & (width < edges[k + 1]))
         if not len(chosen):
             continue
-        ends = mesh.facet_endpoints[chosen]
-        xs = np.column_stack([ends[:, 0, 0], ends[:, 1, 0], np.full(len(chosen), np.nan)]).ravel()
-        ys = np.column_stack([ends[:, 0, 1], ends[:, 1, 1], np.full(len(chosen), np.nan)]).ravel()
+        xs, ys = facet_lines(mesh.facet_endpoints[chosen])
         upper = "∞" if k == CRACK_CLASSES - 1 else f"{edges[k + 1] * 1000:.1f}"
         figure.add_trace(go.Scattergl(
             x=xs, y=ys, mode="lines", line={"color": colours[k], "width": 1 + k},

@@ -24,6 +24,7 @@ import numpy as np
 
 from ..geometry.mesh import FACET_AGGREGATE, FACET_INTERFACE, PHASE_AGGREGATE, Mesh
 from ..spec import SpecimenSpec
+from . import kernels
 from .laws import LAW_ELASTIC, LAW_SOFTENING, tan_deg
 from .setups import ROLE_DRIVEN, ROLE_SERVO, cmod_cells, plate_edges, setup_of
 
@@ -79,7 +80,6 @@ class Network:
     servo_direction: np.ndarray = field(default_factory=lambda: np.zeros(3))
     #   (3,) the direction it is pushed in; the force is servo_ratio × control reaction
     servo_ratio: float = 0.0
-    plate_names: tuple[str, ...] = ()
     #: bending: the two cells beside the notch mouth (left, right; −1 without a notch) and
     #: their centroids' heights: CMOD = (u + θ·y)_right − (u + θ·y)_left at y = 0
     cmod_cells: np.ndarray = field(default_factory=lambda: np.full(2, -1, np.int64))
@@ -104,15 +104,15 @@ class Network:
         return int(self.driven[0])
 
     def cmod(self, displacement: np.ndarray) -> float:
-        """Crack-mouth opening (mm) of a bending beam at these body displacements."""
-        (a, b), (ya, yb) = self.cmod_cells, self.cmod_y
-        return float((displacement[b, 0] + displacement[b, 2] * yb)
-                     - (displacement[a, 0] + displacement[a, 2] * ya))
+        """Crack-mouth opening (mm) of a bending beam at these body displacements (the
+        relaxation kernel's own function)."""
+        return float(kernels.crack_mouth(displacement, self.cmod_cells, self.cmod_y))
 
     def control_reaction(self, body_force: np.ndarray) -> float:
         """R = −Σ drive·(force of the springs on each driven plate): the force doing
-        work on the control displacement (compression: the top plate's reaction)."""
-        return float(-np.sum(self.drive * body_force[self.driven]))
+        work on the control displacement (compression: the top plate's reaction); the
+        relaxation kernel's own function."""
+        return float(kernels.control_reaction(body_force, self.driven, self.drive))
 
     def per_spring(self, values: np.ndarray) -> np.ndarray:
         """Repeat a per-edge array for the two integration points of each edge."""
@@ -244,7 +244,6 @@ def build_network(mesh: Mesh, spec: SpecimenSpec) -> Network:
         servo_direction=(np.array(setup.plates[servo[0]].drive, np.float64) if servo
                          else np.zeros(3)),
         servo_ratio=setup.servo_ratio,
-        plate_names=tuple(p.name for p in setup.plates),
         cmod_cells=np.array(mouth[:2] if mouth else (-1, -1), np.int64),
         cmod_y=(mesh.centroid[list(mouth[:2]), 1].astype(np.float64) if mouth
                 else np.zeros(2)))

@@ -58,7 +58,7 @@ class Plate:
 class Setup:
     test: str
     plates: tuple[Plate, ...]
-    stress_factor: float             # nominal stress = stress_factor · R (MPa per N)
+    stress_area: float               # nominal stress = R / stress_area (mm²)
     strain_length: float             # nominal strain = c / strain_length (mm)
     servo_ratio: float = 0.0         # servo force = servo_ratio · R
     notes: dict = field(default_factory=dict)
@@ -82,11 +82,11 @@ def setup_of(spec: SpecimenSpec) -> Setup:
     if test == "compression":
         plates = (Plate("bottom", ROLE_FIXED, SIDE_BOTTOM, (0.0, -1.0), law, mu),
                   Plate("top", ROLE_DRIVEN, SIDE_TOP, (0.0, 1.0), law, mu, drive=down))
-        return Setup(test, plates, 1.0 / (width * t), height)
+        return Setup(test, plates, width * t, height)
     if test == "tension":
         plates = (Plate("bottom", ROLE_FIXED, SIDE_BOTTOM, (0.0, -1.0), LAW_ELASTIC, mu),
                   Plate("top", ROLE_DRIVEN, SIDE_TOP, (0.0, 1.0), LAW_ELASTIC, mu, drive=up))
-        return Setup(test, plates, 1.0 / (width * t), height)
+        return Setup(test, plates, width * t, height)
     if test == "splitting":
         radius, half = 0.5 * width, 0.5 * g.bearing_width_mm
         strip = (radius - half, radius + half)
@@ -94,7 +94,7 @@ def setup_of(spec: SpecimenSpec) -> Setup:
                         x_range=strip, half_plane=-1),
                   Plate("top strip", ROLE_DRIVEN, SIDE_ROUND, (0.0, 1.0), law, mu,
                         drive=down, x_range=strip, half_plane=1))
-        return Setup(test, plates, 2.0 / (math.pi * width * t), width,
+        return Setup(test, plates, 0.5 * math.pi * width * t, width,
                      notes={"bearing_width_mm": g.bearing_width_mm})
     if test == "bending":
         middle, half = 0.5 * width, 0.5 * g.bearing_width_mm
@@ -107,7 +107,7 @@ def setup_of(spec: SpecimenSpec) -> Setup:
                         LAW_CONTACT_FRICTION, 0.0, drive=down,
                         x_range=(middle - half, middle + half)))
         ligament = height - g.notch_depth_mm
-        return Setup(test, plates, 1.5 * g.span_mm / (t * ligament**2), height,
+        return Setup(test, plates, t * ligament**2 / (1.5 * g.span_mm), height,
                      notes={"span_mm": g.span_mm, "ligament_mm": ligament})
     if test == "biaxial":
         plates = (Plate("bottom", ROLE_FIXED, SIDE_BOTTOM, (0.0, -1.0), law, mu),
@@ -116,7 +116,7 @@ def setup_of(spec: SpecimenSpec) -> Setup:
                   Plate("right", ROLE_SERVO, SIDE_RIGHT, (1.0, 0.0), law, mu,
                         drive=(-1.0, 0.0, 0.0)))
         # σ2·H·t = ratio·σ1·H·t = ratio·(R/(W·t))·H·t
-        return Setup(test, plates, 1.0 / (width * t), height,
+        return Setup(test, plates, width * t, height,
                      servo_ratio=spec.loading.stress_ratio * height / width)
     raise ValueError(f"unknown test {test!r}")
 

@@ -316,10 +316,7 @@ class _Measures:
 
     def __init__(self, mesh: Mesh, network: Network, setup: Setup):
         self.network = network
-        # nominal stress = R / stress_area (a division, as compression always had it)
-        self.stress_area = 1.0 / setup.stress_factor
-        if setup.test in ("compression", "tension", "biaxial"):
-            self.stress_area = mesh.width * mesh.thickness
+        self.stress_area = setup.stress_area
         self.has_cmod = bool(network.cmod_cells[0] >= 0)
         self.lateral_area = mesh.height * mesh.thickness
 

@@ -13,6 +13,7 @@ from ..cracks import CRACK_THRESHOLD_MM
 from ..io.json_values import plain_json
 from ..io.mesh_json import plates
 from ..io.report import CURVE_AXES as AXES
+from ..io.report import facet_lines
 from .lab_suite import SuiteRun, markdown_table, suite_table
 
 TITLES = {"compression": "Uniaxial compression", "tension": "Direct tension",
@@ -24,9 +25,7 @@ def crack_segments(run: SuiteRun, frame=None) -> tuple[list, list]:
     """x, y of the open cracks of a frame (default the last) as None-separated lines."""
     frame = frame if frame is not None else run.frames[-1]
     opened = np.flatnonzero(frame.crack_width > CRACK_THRESHOLD_MM)
-    ends = run.mesh.facet_endpoints[opened]
-    x = np.column_stack([ends[:, 0, 0], ends[:, 1, 0], np.full(len(opened), np.nan)]).ravel()
-    y = np.column_stack([ends[:, 0, 1], ends[:, 1, 1], np.full(len(opened), np.nan)]).ravel()
+    x, y = facet_lines(run.mesh.facet_endpoints[opened])
     return [None if np.isnan(v) else float(v) for v in x], [None if np.isnan(v) else float(v) for v in y]
 
 
