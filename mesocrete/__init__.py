@@ -9,7 +9,7 @@ from the web layers (backend/, worker/).
 #: to the same spec changes, so the archive never serves a result the code no longer gives.
 #: 0.2.0: relaxation criterion relative to the peak reaction after the peak.
 #: 0.3.0: solver.method 'implicit' (the explicit answers are unchanged).
-__version__ = "0.4.0"
+__version__ = "0.5.0"
 
 from .spec import SpecimenSpec  # noqa: E402
 from .presets import preset, preset_names  # noqa: E402

@@ -60,6 +60,35 @@ def energy_balance_error(curve: dict[str, np.ndarray]) -> float:
     return abs(external - accounted) / external if external > 0 else 0.0
 
 
+#: The mechanisms of the `dissipation` summary, from the curve's energy columns.
+DISSIPATION_COLUMNS = {
+    "tension": "dissipated_tension",
+    "shear_cohesion": "dissipated_shear_cohesion",
+    "shear_friction": "dissipated_shear_friction",
+    "compression": "dissipated_compression",
+    "plate_friction": "dissipated_plate_friction",
+    "damping": "damping_energy",
+}
+
+
+def dissipation_split(curve: dict[str, np.ndarray], row: int = -1) -> dict[str, float]:
+    """The energy dissipated up to curve row `row`, by mechanism (N·mm): tensile
+    fracture, shear against the cohesion and against friction (and their sum, shear),
+    compressive plasticity, friction at the plates, numerical damping; total; and `unattributed`, the springs'
+    dissipated energy that no mechanism booked (the O(Δ²) difference of the trapezoidal
+    work and the return mapping, small where the increments are)."""
+    if len(curve["strain"]) == 0:
+        return {}
+    split = {f"{name}_n_mm": float(curve[column][row])
+             for name, column in DISSIPATION_COLUMNS.items()}
+    split["shear_n_mm"] = split["shear_cohesion_n_mm"] + split["shear_friction_n_mm"]
+    springs = (split["tension_n_mm"] + split["shear_n_mm"] + split["compression_n_mm"]
+               + split["plate_friction_n_mm"])
+    split["unattributed_n_mm"] = float(curve["dissipated_energy"][row]) - springs
+    split["total_n_mm"] = springs + split["damping_n_mm"] + split["unattributed_n_mm"]
+    return split
+
+
 def affine_poisson_estimate(shear_to_normal: float) -> float:
     """DESIGN §4: macroscopic ν of a random lattice with ks/kn = α under affine
     deformation, (1 − α)/(3 + α)."""

@@ -66,6 +66,10 @@ def simulate(spec: SpecimenSpec, *,
         "energy": {name: float(curve[name][-1]) for name in
                    ("external_work", "elastic_energy", "dissipated_energy",
                     "kinetic_energy", "damping_energy")},
+        # by mechanism (analysis.dissipation_split), at the end and at the peak
+        "dissipation": {**analysis.dissipation_split(curve),
+                        "at_peak": (analysis.dissipation_split(curve, peak_index)
+                                    if peak_index >= 0 else None)},
         "unconverged_increments": output.unconverged_increments,
         "warnings": list(mesh.stats.get("warnings", [])) + output.warnings,
         "deliver": spec.loading.deliver,

@@ -41,6 +41,9 @@ def test_run_writes_summary_curve_arrays_and_report(tmp_path, capsys):
     assert len(arrays["frames"]) >= 2
     report = (out / "report.html").read_text()
     assert "Plotly.newPlot" in report and "Compression curve" in report
+    assert "Energy by mechanism" in report
+    assert set(summary["dissipation"]) >= {"tension_n_mm", "shear_n_mm", "compression_n_mm",
+                                           "damping_n_mm", "total_n_mm", "at_peak"}
     printed = capsys.readouterr().out
     assert "peak stress" in printed
     peak = summary["crack_pattern"]["peak"]

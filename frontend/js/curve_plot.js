@@ -150,3 +150,36 @@ export function plotComparison(target, series, references, view = STRESS_STRAIN)
   }
   return window.Plotly.newPlot(target, traces, layoutOf(view), CONFIG);
 }
+
+// Energy by mechanism (mesocrete/mechanics/laws.py), stacked against the control strain:
+// what the springs dissipate in each mechanism, the numerical damping, and on top the
+// energy still stored; the plate work as a line, which the stack should meet.
+export const ENERGY_LAYERS = [
+  ["dissipated_tension", "tensile fracture", "#c0392b"],
+  ["dissipated_shear_cohesion", "shear: cohesion", "#e67e22"],
+  ["dissipated_shear_friction", "shear: friction", "#f1c40f"],
+  ["dissipated_compression", "compressive plasticity", "#8e44ad"],
+  ["dissipated_plate_friction", "plate friction", "#7f8c8d"],
+  ["damping_energy", "numerical damping", "#95a5a6"],
+  ["elastic_energy", "stored (elastic)", "#2b5d8a"],
+];
+
+export function hasEnergySplit(curve) {
+  return Boolean(curve && curve.data && curve.data.dissipated_tension);
+}
+
+export function plotEnergy(target, curve) {
+  const data = curve.data;
+  const traces = ENERGY_LAYERS.filter(([column]) => data[column]).map(([column, name, color]) => ({
+    name, x: data.strain, y: data[column], mode: "lines", stackgroup: "energy",
+    line: { color, width: 0.5 }, fillcolor: color,
+    hovertemplate: `${name}<br>ε = %{x:.3e}<br>%{y:.4g} N·mm<extra></extra>`,
+  }));
+  traces.push({ name: "plate work", x: data.strain, y: data.external_work, mode: "lines",
+                line: { color: "#111", width: 2, dash: "dot" },
+                hovertemplate: "plate work<br>ε = %{x:.3e}<br>%{y:.4g} N·mm<extra></extra>" });
+  const layout = { ...BASE_LAYOUT,
+                   xaxis: { title: { text: "Strain (−)" }, exponentformat: "e", zeroline: false },
+                   yaxis: { title: { text: "Energy (N·mm)" }, rangemode: "tozero" } };
+  return window.Plotly.newPlot(target, traces, layout, CONFIG);
+}

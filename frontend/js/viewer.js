@@ -6,7 +6,7 @@
 
 import { api, download } from "./api.js";
 import { renderColorbar } from "./colorbar.js";
-import { loadPlotly, moveMarker, onCurveClick, plotRunCurve, purgePlot } from "./curve_plot.js";
+import { hasEnergySplit, loadPlotly, moveMarker, onCurveClick, plotEnergy, plotRunCurve, purgePlot } from "./curve_plot.js";
 import { date, duration, el, errorText, fixed, number, size, tagNodes } from "./format.js";
 import { curveViews, PLATE_ROLES, TEST_SUMMARY_ROWS, testLabel, testOf } from "./lab_tests.js";
 import { AGGREGATE_COLORS, MeshCanvas, MORTAR_COLOR } from "./mesh_canvas.js";
@@ -191,6 +191,10 @@ class RunViewer {
       ? el("select", { id: "curve-view" }, this.views.map((v) => el("option", { value: v.id, text: v.label })))
       : null;
     this.downloads = el("ul", { class: "downloads", id: "downloads" });
+    this.energyPlot = hasEnergySplit(curve)
+      ? el("div", { id: "energy-plot", class: "curve-plot", role: "figure",
+                    "aria-label": "Energy by mechanism against strain, stacked, with the plate work" })
+      : null;
 
     const legend = el("ul", { class: "legend", "aria-label": "Phases" },
       el("li", {}, el("span", { class: "swatch", style: `background:${MORTAR_COLOR}` }), "mortar"),
@@ -223,6 +227,9 @@ class RunViewer {
           this.viewSelect ? el("div", { class: "toolbar" }, el("label", { for: "curve-view", text: "Curve" }), this.viewSelect) : null,
           this.plot,
           el("p", { class: "help", text: peak >= 0 ? `Frame ${peak} is the peak. Click the curve to jump to the nearest frame.` : "Click the curve to jump to the nearest frame." }),
+          this.energyPlot ? el("section", { class: "energy", "aria-labelledby": "energy-title" },
+            el("h2", { id: "energy-title", text: "Energy by mechanism" }), this.energyPlot,
+            el("p", { class: "help", text: "Where the plate's work went: what each mechanism of the springs dissipated, the solver's numerical damping, and the energy still stored. The stack meets the dotted plate work when the energy balance closes." })) : null,
           summarySection(run),
           el("section", { "aria-labelledby": "downloads-title" }, el("h2", { id: "downloads-title", text: "Downloads" }), this.downloads))),
       specSection(run));
@@ -251,6 +258,10 @@ class RunViewer {
       onCurveClick(this.plot, (strain) => this.jumpToStrain(strain));
       if (this.frames.length) moveMarker(this.plot, this.frames[this.index]);
       this.plot.dataset.drawnAt = performance.now().toFixed(0);
+      if (this.energyPlot && !this.energyPlot.data) {
+        await plotEnergy(this.energyPlot, this.curve);
+        this.energyPlot.dataset.drawnAt = performance.now().toFixed(0);
+      }
     } catch (error) {
       this.plot.replaceChildren(el("p", { class: "error", text: errorText(error) }));
     }
@@ -387,6 +398,7 @@ class RunViewer {
     this.stopPlaying();
     this.meshCanvas.destroy();
     purgePlot(this.plot);
+    if (this.energyPlot) purgePlot(this.energyPlot);
     if (window.mesocreteViewer === this) delete window.mesocreteViewer;
   }
 }

@@ -130,6 +130,33 @@ def curve_figure(result: SimulationResult) -> go.Figure:
     return figure
 
 
+#: The energy stack of a run: curve column, label (as the viewer's curve_plot.js).
+ENERGY_LAYERS = (
+    ("dissipated_tension", "tensile fracture"),
+    ("dissipated_shear_cohesion", "shear: cohesion"),
+    ("dissipated_shear_friction", "shear: friction"),
+    ("dissipated_compression", "compressive plasticity"),
+    ("dissipated_plate_friction", "plate friction"),
+    ("damping_energy", "numerical damping"),
+    ("elastic_energy", "stored (elastic)"),
+)
+
+
+def energy_figure(result: SimulationResult) -> go.Figure:
+    """Where the plate work went, stacked by mechanism against the strain."""
+    curve = result.curve
+    figure = go.Figure()
+    for column, label in ENERGY_LAYERS:
+        figure.add_trace(go.Scatter(x=curve["strain"], y=curve[column], mode="lines",
+                                    stackgroup="energy", name=label, line={"width": 0.5}))
+    figure.add_trace(go.Scatter(x=curve["strain"], y=curve["external_work"], mode="lines",
+                                name="plate work", line={"color": "#111", "dash": "dot"}))
+    figure.update_layout(title="Energy by mechanism", xaxis={"title": "strain (−)"},
+                         yaxis={"title": "energy (N·mm)"}, template="plotly_white",
+                         height=420)
+    return figure
+
+
 def _summary_table(summary: dict) -> str:
     rows = []
     for key, value in summary.items():
@@ -143,7 +170,7 @@ def _summary_table(summary: dict) -> str:
 
 def render_report(result: SimulationResult) -> str:
     """The whole report as one HTML string."""
-    figures = [mesh_figure(result), curve_figure(result)]
+    figures = [mesh_figure(result), curve_figure(result), energy_figure(result)]
     peak = peak_frame(result.frames)
     if peak is not None:
         figures.append(crack_figure(result, peak, "Cracks at the peak"))

@@ -72,8 +72,8 @@ def relax(network: Network, state: SolverState, timestep: TimeStep, *, max_steps
             n.crack_width_max, n.slip_max, n.body_edge_offsets, n.body_edge_index, n.body_edge_is_b,
             n.free, timestep.mass, n.lever, damping, timestep.dt, skip_balanced,
             s.displacement, s.velocity, s.body_force, s.opening, s.plastic_n, s.plastic_s,
-            s.failed, s.force_n, s.force_s, s.delta_n, s.delta_s, s.edge_force, s.spring_work,
-            s.residual_sq, s.damping_work, s.kinetic, s.external_work, s.active)
+            s.slip_total, s.failed, s.force_n, s.force_s, s.delta_n, s.delta_s, s.edge_force,
+            s.spring_work, s.dissipation, s.residual_sq, s.damping_work, s.kinetic, s.external_work, s.active)
     finally:
         numba.set_num_threads(threads)
 

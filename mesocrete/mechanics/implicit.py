@@ -41,7 +41,7 @@ import numpy as np
 
 from ..spec import SpecimenSpec
 from . import implicit_kernels as ik
-from .laws import LAW_CONTACT_FRICTION
+from .laws import LAW_CONTACT_FRICTION, MECHANISMS
 from .linear import Factorization, dot, gmres, stiffness_pattern
 from .network import Network
 from .state import IncrementOutcome, SolverState
@@ -94,8 +94,10 @@ class ImplicitMethod:
         self.max_iterations = solver.max_newton_iterations
         self.pattern = stiffness_pattern(network)
         ns = network.n_springs
-        self.trial = {name: np.zeros(ns) for name in ("opening", "plastic_n", "plastic_s")}
+        self.trial = {name: np.zeros(ns)
+                      for name in ("opening", "plastic_n", "plastic_s", "slip_total")}
         self.trial["failed"] = np.zeros(ns, np.int8)
+        self.trial["dissipation"] = np.zeros((ns, len(MECHANISMS)))
         self.tangent = np.zeros((ns, 4))
         self.force_n, self.force_s = np.zeros(ns), np.zeros(ns)
         self.delta_n, self.delta_s = np.zeros(ns), np.zeros(ns)
@@ -123,8 +125,9 @@ class ImplicitMethod:
         ik.trial_forces(displacement, n.body_a, n.body_b, n.lever_a, n.lever_b, n.normal,
                         n.kn, n.ks, n.law, n.tensile_force, n.yield_deformation, n.cohesion,
                         n.tan_friction, n.tan_residual, n.crack_width_max, n.slip_max,
-                        s.opening, s.plastic_n, s.plastic_s, s.failed,
-                        t["opening"], t["plastic_n"], t["plastic_s"], t["failed"],
+                        s.opening, s.plastic_n, s.plastic_s, s.slip_total, s.failed,
+                        t["opening"], t["plastic_n"], t["plastic_s"], t["slip_total"],
+                        t["failed"], t["dissipation"],
                         self.force_n, self.force_s, self.delta_n, self.delta_s,
                         self.edge_force, want_tangent, self.tangent)
         ik.gather_forces(self.edge_force, n.body_edge_offsets, n.body_edge_index,
@@ -279,13 +282,16 @@ class ImplicitMethod:
                         t["plastic_n"], trapezoid)
         ik.path_work(n.law, n.kn, n.ks, n.tensile_force, n.yield_deformation, n.cohesion,
                      n.tan_friction, n.tan_residual, n.crack_width_max, n.slip_max,
-                     s.opening, s.plastic_n, s.plastic_s, s.failed, s.delta_n, s.delta_s,
+                     s.opening, s.plastic_n, s.plastic_s, s.slip_total, s.failed,
+                     s.delta_n, s.delta_s,
                      s.force_n, s.force_s, self.delta_n, self.delta_s, PATH_SUBSTEPS, path)
         s.spring_work += path
         s.algorithmic_work += trapezoid - path
         s.opening[:] = t["opening"]
         s.plastic_n[:] = t["plastic_n"]
         s.plastic_s[:] = t["plastic_s"]
+        s.slip_total[:] = t["slip_total"]
+        s.dissipation += t["dissipation"]
         s.failed[:] = t["failed"]
         s.force_n[:] = self.force_n
         s.force_s[:] = self.force_s

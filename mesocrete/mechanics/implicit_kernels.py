@@ -40,13 +40,15 @@ TANGENT_STEP = 1e-7
 def trial_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks, law,
                  tensile_force, yield_deformation, cohesion, tan_friction, tan_residual,
                  crack_width_max, slip_max,
-                 opening, plastic_n, plastic_s, failed,
-                 trial_opening, trial_plastic_n, trial_plastic_s, trial_failed,
+                 opening, plastic_n, plastic_s, slip_total, failed,
+                 trial_opening, trial_plastic_n, trial_plastic_s, trial_slip_total,
+                 trial_failed, trial_dissipation,
                  force_n, force_s, delta_n, delta_s, edge_force, want_tangent, tangent):
     """Forces at `displacement` (n_bodies, 3) from the committed history (in).
 
-    Out: the trial history, forces and deformations per point, edge_force per edge (as in
-    kernels.spring_forces) and, if want_tangent, tangent (n_springs, 4).
+    Out: the trial history, the dissipation by mechanism of reaching it from the committed
+    one (trial_dissipation (n_springs, 5)), forces and deformations per point, edge_force
+    per edge (as in kernels.spring_forces) and, if want_tangent, tangent (n_springs, 4).
     """
     for e in prange(len(kn)):
         a = body_a[e]
@@ -61,10 +63,13 @@ def trial_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks,
         for p in range(2 * e, 2 * e + 2):
             dn, ds = point_deformation(displacement, a, b, lever_a, lever_b, p, nx, ny)
             fn, fs, trial_opening[p], trial_plastic_n[p], trial_plastic_s[p], \
-                trial_failed[p] = spring_law(
+                trial_slip_total[p], trial_failed[p], trial_dissipation[p, 0], \
+                trial_dissipation[p, 1], trial_dissipation[p, 2], \
+                trial_dissipation[p, 3], trial_dissipation[p, 4] = spring_law(
                     dn, ds, kind, kn[e], ks[e], tensile_force[e], yield_deformation[e],
                     cohesion[e], tan_friction[e], tan_residual[e], crack_width_max,
-                    slip_max, opening[p], plastic_n[p], plastic_s[p], failed[p])
+                    slip_max, opening[p], plastic_n[p], plastic_s[p], slip_total[p],
+                    failed[p])
             if want_tangent:
                 scale = abs(dn) + abs(ds) + tensile_force[e] / kn[e] + 1e-9
                 h = TANGENT_STEP * scale
@@ -73,11 +78,11 @@ def trial_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks,
                     for side in (-1.0, 1.0):
                         step_n = side * h if column == 0 else 0.0
                         step_s = side * h if column == 1 else 0.0
-                        fn1, fs1, _, _, _, _ = spring_law(
+                        fn1, fs1, _, _, _, _, _, _, _, _, _, _ = spring_law(
                             dn + step_n, ds + step_s, kind, kn[e], ks[e], tensile_force[e],
                             yield_deformation[e], cohesion[e], tan_friction[e],
                             tan_residual[e], crack_width_max, slip_max, opening[p],
-                            plastic_n[p], plastic_s[p], failed[p])
+                            plastic_n[p], plastic_s[p], slip_total[p], failed[p])
                         slope_n = (fn1 - fn) / (side * h)
                         slope_s = (fs1 - fs) / (side * h)
                         diagonal = slope_n if column == 0 else slope_s
@@ -164,8 +169,8 @@ def stiffness_values(normal, lever_a, lever_b, law_matrix, values):
 
 @njit(parallel=True, cache=True)
 def path_work(law, kn, ks, tensile_force, yield_deformation, cohesion, tan_friction,
-              tan_residual, crack_width_max, slip_max, opening, plastic_n, plastic_s, failed,
-              delta_n_start, delta_s_start, force_n_start, force_s_start, delta_n_end,
+              tan_residual, crack_width_max, slip_max, opening, plastic_n, plastic_s,
+              slip_total, failed, delta_n_start, delta_s_start, force_n_start, force_s_start, delta_n_end,
               delta_s_end, n_sub, work):
     """work[p] += the work of point p along the straight path start → end (n_sub steps,
     trapezoidal in each, the history following the path from the committed one)."""
@@ -175,6 +180,7 @@ def path_work(law, kn, ks, tensile_force, yield_deformation, cohesion, tan_frict
         o = opening[p]
         pn = plastic_n[p]
         ps = plastic_s[p]
+        st = slip_total[p]
         fl = failed[p]
         dn_old = delta_n_start[p]
         ds_old = delta_s_start[p]
@@ -187,10 +193,10 @@ def path_work(law, kn, ks, tensile_force, yield_deformation, cohesion, tan_frict
             dn = delta_n_start[p] + k * step_n
             ds = delta_s_start[p] + k * step_s
             offset_before = pn
-            fn, fs, o, pn, ps, fl = spring_law(
+            fn, fs, o, pn, ps, st, fl, _, _, _, _, _ = spring_law(
                 dn, ds, kind, kn[e], ks[e], tensile_force[e], yield_deformation[e],
                 cohesion[e], tan_friction[e], tan_residual[e], crack_width_max, slip_max,
-                o, pn, ps, fl)
+                o, pn, ps, st, fl)
             total += work_increment(dn_old, ds_old, fn_old, fs_old, offset_before, dn, ds,
                                     fn, fs, pn)
             dn_old = dn

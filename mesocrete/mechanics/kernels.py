@@ -83,16 +83,18 @@ def gather_body(edge_force, offsets, edge_index, is_b, body):
 @njit(parallel=True, cache=True)
 def spring_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks, law,
                   tensile_force, yield_deformation, cohesion, tan_friction, tan_residual,
-                  crack_width_max, slip_max, active, opening, plastic_n, plastic_s, failed,
-                  force_n, force_s, delta_n, delta_s, edge_force, spring_work):
+                  crack_width_max, slip_max, active, opening, plastic_n, plastic_s,
+                  slip_total, failed, force_n, force_s, delta_n, delta_s, edge_force,
+                  spring_work, dissipation):
     """Update every edge's two integration points from the body displacements (n_bodies, 3).
 
     An edge between two bodies that are both at rest (active == 0) keeps its forces: its
     deformation has not changed since it was last computed.
 
-    Per point p = 2e + j (in/out): history (opening, plastic_n, plastic_s, failed), forces
-    (force_n, force_s), last deformation (delta_n, delta_s), accumulated work on the
-    spring (spring_work). Per edge (out): edge_force = (fx, fy) on body a (body b gets the
+    Per point p = 2e + j (in/out): history (opening, plastic_n, plastic_s, slip_total,
+    failed), forces (force_n, force_s), last deformation (delta_n, delta_s), accumulated
+    work on the spring (spring_work) and its dissipation by mechanism (dissipation
+    (n_springs, 5), columns laws.MECHANISMS). Per edge (out): edge_force = (fx, fy) on body a (body b gets the
     opposite), moment on a about its centroid, moment on b about its centroid.
     """
     for e in prange(len(kn)):
@@ -110,10 +112,17 @@ def spring_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks
         for p in range(2 * e, 2 * e + 2):
             dn, ds = point_deformation(displacement, a, b, lever_a, lever_b, p, nx, ny)
             offset_before = plastic_n[p]
-            fn, fs, opening[p], plastic_n[p], plastic_s[p], failed[p] = spring_law(
-                dn, ds, kind, kn[e], ks[e], tensile_force[e], yield_deformation[e],
-                cohesion[e], tan_friction[e], tan_residual[e], crack_width_max, slip_max,
-                opening[p], plastic_n[p], plastic_s[p], failed[p])
+            fn, fs, opening[p], plastic_n[p], plastic_s[p], slip_total[p], failed[p], \
+                d_tension, d_cohesion, d_friction, d_compression, d_plate = spring_law(
+                    dn, ds, kind, kn[e], ks[e], tensile_force[e], yield_deformation[e],
+                    cohesion[e], tan_friction[e], tan_residual[e], crack_width_max,
+                    slip_max, opening[p], plastic_n[p], plastic_s[p], slip_total[p],
+                    failed[p])
+            dissipation[p, 0] += d_tension
+            dissipation[p, 1] += d_cohesion
+            dissipation[p, 2] += d_friction
+            dissipation[p, 3] += d_compression
+            dissipation[p, 4] += d_plate
             spring_work[p] += work_increment(delta_n[p], delta_s[p], force_n[p], force_s[p],
                                              offset_before, dn, ds, fn, fs, plastic_n[p])
             force_n[p] = fn
@@ -236,8 +245,8 @@ def relax(max_steps, ramp_steps, plate_step, driven, drive, servo, servo_directi
           yield_deformation, cohesion, tan_friction, tan_residual, crack_width_max, slip_max,
           offsets, edge_index, is_b, free, mass, lever, damping, dt, skip_balanced,
           # state (in/out)
-          displacement, velocity, body_force, opening, plastic_n, plastic_s, failed,
-          force_n, force_s, delta_n, delta_s, edge_force, spring_work,
+          displacement, velocity, body_force, opening, plastic_n, plastic_s, slip_total,
+          failed, force_n, force_s, delta_n, delta_s, edge_force, spring_work, dissipation,
           residual_sq, damping_work, kinetic, external_work, active):
     """Move the driven plates by plate_step·drive per step for ramp_steps steps, then
     hold them and relax until the out-of-balance norm ≤ tolerance · max(|control
@@ -286,8 +295,8 @@ def relax(max_steps, ramp_steps, plate_step, driven, drive, servo, servo_directi
         spring_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks, law,
                       tensile_force, yield_deformation, cohesion, tan_friction,
                       tan_residual, crack_width_max, slip_max, active, opening, plastic_n,
-                      plastic_s, failed, force_n, force_s, delta_n, delta_s, edge_force,
-                      spring_work)
+                      plastic_s, slip_total, failed, force_n, force_s, delta_n, delta_s,
+                      edge_force, spring_work, dissipation)
         gather_and_integrate(edge_force, offsets, edge_index, is_b, free, active, mass, lever,
                              damping, dt, displacement, velocity, body_force, residual_sq,
                              damping_work, kinetic)

@@ -30,6 +30,13 @@ CURVE_COLUMNS = {
     "dissipated_energy": "N·mm",   # cracking and plasticity (spring work − stored energy)
     "kinetic_energy": "N·mm",
     "damping_energy": "N·mm",      # removed by the numerical (local) damping
+    # dissipated_energy by mechanism (mechanics/laws.py): tensile fracture, shear against
+    # the cohesion and against friction, compressive plasticity; friction at the plates
+    "dissipated_tension": "N·mm",
+    "dissipated_shear_cohesion": "N·mm",
+    "dissipated_shear_friction": "N·mm",
+    "dissipated_compression": "N·mm",
+    "dissipated_plate_friction": "N·mm",   # sliding of the plate contacts
     "n_cracked": "-",              # integration points past their tensile or shear strength
     "iterations": "-",             # relaxation steps spent in this increment
 }

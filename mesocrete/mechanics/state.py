@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .laws import MECHANISMS
 from .network import Network
 
 
@@ -45,6 +46,7 @@ class SolverState:
     opening: np.ndarray
     plastic_n: np.ndarray
     plastic_s: np.ndarray
+    slip_total: np.ndarray         # (n_springs,) accumulated plastic slip (laws.py)
     failed: np.ndarray
     force_n: np.ndarray
     force_s: np.ndarray
@@ -52,6 +54,7 @@ class SolverState:
     delta_s: np.ndarray
     edge_force: np.ndarray
     spring_work: np.ndarray
+    dissipation: np.ndarray        # (n_springs, 5) by mechanism, columns laws.MECHANISMS
     residual_sq: np.ndarray
     damping_work: np.ndarray
     kinetic: np.ndarray
@@ -65,9 +68,11 @@ class SolverState:
         return cls(
             displacement=np.zeros((nb, 3)), velocity=np.zeros((nb, 3)),
             body_force=np.zeros((nb, 3)), opening=np.zeros(ns), plastic_n=np.zeros(ns),
-            plastic_s=np.zeros(ns), failed=np.zeros(ns, np.int8), force_n=np.zeros(ns),
+            plastic_s=np.zeros(ns), slip_total=np.zeros(ns), failed=np.zeros(ns, np.int8),
+            force_n=np.zeros(ns),
             force_s=np.zeros(ns), delta_n=np.zeros(ns), delta_s=np.zeros(ns),
             edge_force=np.zeros((ne, 4)), spring_work=np.zeros(ns),
+            dissipation=np.zeros((ns, len(MECHANISMS))),
             residual_sq=np.zeros(nb), damping_work=np.zeros(nb), kinetic=np.zeros(nb),
             algorithmic_work=np.zeros(ns), active=np.ones(nb, np.uint8))
 
@@ -87,4 +92,8 @@ class SolverState:
             # numerical dissipation: local damping (explicit), the difference between the
             # trapezoidal and the path work of the springs (implicit)
             "damping_energy": float(np.sum(self.damping_work) + np.sum(self.algorithmic_work)),
+            # the dissipated energy by mechanism (laws.py); their sum is dissipated_energy
+            # up to the O(Δ²) difference of the trapezoidal work and the return mapping
+            **{f"dissipated_{name}": float(total) for name, total in
+               zip(MECHANISMS, self.dissipation.sum(axis=0))},
         }

@@ -104,6 +104,26 @@ def test_clicking_the_curve_jumps_to_the_nearest_frame(page, live, finished_runs
     assert page.locator("#frame-slider").input_value() == str(target)
 
 
+def test_energy_by_mechanism_is_stacked_and_meets_the_plate_work(page, live, finished_runs):
+    open_run(page, finished_runs[0])
+    page.wait_for_selector("#energy-plot[data-drawn-at]")
+    curve = live.http.get(f"/api/simulations/{finished_runs[0]}/curve").json()["data"]
+    traces = page.evaluate("""() => document.getElementById('energy-plot').data.map(
+        (t) => ({name: t.name, stacked: t.stackgroup === 'energy', y: t.y}))""")
+    names = [t["name"] for t in traces]
+    assert names[:4] == ["tensile fracture", "shear: cohesion", "shear: friction",
+                         "compressive plasticity"]
+    assert names[-1] == "plate work"
+    stacked = [t for t in traces if t["stacked"]]
+    # the plotted layers are the run's own columns; their sum at the end is the plate work
+    assert stacked[0]["y"] == pytest.approx(curve["dissipated_tension"])
+    total = sum(t["y"][-1] for t in stacked)
+    assert total == pytest.approx(curve["external_work"][-1], rel=0.02)
+    assert page.get_by_role("heading", name="Energy by mechanism").is_visible()
+    page.locator("#energy-plot").scroll_into_view_if_needed()
+    screenshot(page, "run-viewer-energy")
+
+
 def test_deformation_zoom_and_downloads(page, live, finished_runs):
     open_run(page, finished_runs[1])
     before = page.evaluate(SNAPSHOT_JS, "#mesh-canvas")

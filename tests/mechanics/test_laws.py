@@ -8,12 +8,20 @@ import numpy as np
 import pytest
 
 from mesocrete.mechanics.laws import (
+    COMPRESSION,
     FAILED_SHEAR,
     FAILED_TENSION,
+    LAW_SOFTENING,
+    MECHANISMS,
+    SHEAR_COHESION,
+    SHEAR_FRICTION,
+    TENSION,
     contact_normal,
     friction_shear,
     mohr_coulomb_shear,
     softening_normal,
+    spring_law,
+    tension_dissipated,
     tension_envelope,
     tension_fracture_energy,
 )
@@ -32,8 +40,8 @@ class NormalSpring:
         self.opening, self.plastic, self.failed = 0.0, 0.0, 0
 
     def force(self, delta):
-        f, self.opening, self.plastic, self.failed = softening_normal(
-            delta, KN, FT, YIELD, W_MAX, self.opening, self.plastic, self.failed)
+        f, self.opening, self.plastic, self.failed, _, _ = softening_normal(
+            delta, KN, FT, YIELD, W_MAX, self.opening, self.plastic, self.failed, 1.0)
         return f
 
     def work_along(self, path):
@@ -113,9 +121,13 @@ TAN_RES = math.tan(math.radians(30.0))
 SLIP_MAX = 0.01
 
 
-def shear(delta, normal_force, plastic=0.0, failed=0, ratio=1.0):
-    return mohr_coulomb_shear(delta, KS, normal_force, COHESION, TAN_PHI, TAN_RES, ratio,
-                              SLIP_MAX, plastic, failed)
+def shear(delta, normal_force, plastic=0.0, failed=0, ratio=1.0, slip_total=None):
+    """(Fs, plastic_s, failed) of one shear update; the slip so far defaults to |plastic|."""
+    slip_total = abs(plastic) if slip_total is None else slip_total
+    force, plastic, _, failed, _, _ = mohr_coulomb_shear(
+        delta, KS, normal_force, COHESION, TAN_PHI, TAN_RES, ratio, SLIP_MAX, plastic,
+        slip_total, failed)
+    return force, plastic, failed
 
 
 def test_shear_is_elastic_below_the_capacity():
@@ -146,7 +158,7 @@ def test_shear_cohesion_softens_with_slip_then_only_residual_friction_remains():
 
 
 def test_shear_failed_spring_carries_no_tension():
-    force, *_ = softening_normal(1e-4, KN, FT, YIELD, W_MAX, 0.0, 0.0, FAILED_SHEAR)
+    force, *_ = softening_normal(1e-4, KN, FT, YIELD, W_MAX, 0.0, 0.0, FAILED_SHEAR, 1.0)
     assert force == 0.0
 
 
@@ -158,8 +170,128 @@ def test_tensile_damage_removes_cohesion():
 def test_plate_contact_is_compression_only_with_coulomb_friction():
     assert contact_normal(1e-3, KN) == 0.0
     assert contact_normal(-1e-3, KN) == pytest.approx(-10.0)
-    force, plastic = friction_shear(1.0, KS, -10.0, 0.1, 0.0)
+    force, plastic, dissipated = friction_shear(1.0, KS, -10.0, 0.1, 0.0)
     assert force == pytest.approx(1.0)
     assert plastic == pytest.approx(1.0 - 1.0 / KS)
-    force, _ = friction_shear(1e-5, KS, -10.0, 0.1, 0.0)
+    assert dissipated == pytest.approx(1.0 * plastic)  # μ|Fn| times the slip
+    force, _, _ = friction_shear(1e-5, KS, -10.0, 0.1, 0.0)
     assert force == pytest.approx(KS * 1e-5)  # sticking
+
+
+# --- a whole mortar spring (normal + shear) through laws.spring_law ------------------------
+
+
+class MortarSpring:
+    """One integration point driven along a (δn, δs) path, as the kernels drive it: its
+    history, its dissipation by mechanism and its trapezoidal work."""
+
+    def __init__(self):
+        self.history = (0.0, 0.0, 0.0, 0.0, 0)  # opening, plastic_n, plastic_s, slip, failed
+        self.dissipation = np.zeros(len(MECHANISMS))
+        self.work = 0.0
+        self.dn = self.ds = self.fn = self.fs = 0.0
+
+    def to(self, dn, ds):
+        fn, fs, *history, = spring_law(dn, ds, LAW_SOFTENING, KN, KS, FT, YIELD, COHESION,
+                                       TAN_PHI, TAN_RES, W_MAX, SLIP_MAX, *self.history)
+        self.history = tuple(history[:5])
+        increments = np.array(history[5:])
+        assert np.all(increments >= 0.0), increments
+        self.dissipation += increments
+        self.work += 0.5 * (self.fn + fn) * (dn - self.dn) + 0.5 * (self.fs + fs) * (ds - self.ds)
+        self.dn, self.ds, self.fn, self.fs = dn, ds, fn, fs
+        return fn, fs
+
+    def walk(self, path):
+        """Visit the points of `path` ((n, 2) δn, δs) in small straight steps."""
+        for start, end in zip(path[:-1], path[1:]):
+            for t in np.linspace(0.0, 1.0, 400)[1:]:
+                self.to(*(start + t * (end - start)))
+
+    @property
+    def stored(self):
+        opening, plastic_n, plastic_s, _, _ = self.history
+        return 0.5 * self.fn * (self.dn - plastic_n) + 0.5 * self.fs * (self.ds - plastic_s)
+
+    @property
+    def slip_total(self):
+        return self.history[3]
+
+
+def test_the_cohesion_wears_with_slip_back_and_forth():
+    """Cyclic slip: the net slip returns to zero, the accumulated slip does not, and the
+    cohesion follows the accumulated one (it does not grow back on reversal)."""
+    spring = MortarSpring()
+    sigma = -10.0                       # N, held by a fixed closing deformation
+    dn = sigma / KN
+    amplitude = 0.3 * SLIP_MAX
+    spring.walk(np.array([[dn, 0.0], [dn, amplitude], [dn, -amplitude], [dn, 0.0]]))
+    _, _, plastic_s, slip_total, failed = spring.history
+    assert failed == 0
+    assert slip_total > 3 * abs(plastic_s)      # back and forth: the net slip is small
+    # reload in shear (one big step): the capacity is the worn cohesion plus friction
+    fn, fs = spring.to(dn, 1.0)
+    worn = COHESION * (1.0 - slip_total / SLIP_MAX)
+    assert fs == pytest.approx(worn + TAN_PHI * (-fn), rel=1e-9)
+    # the net-slip rule would have left much more of it
+    assert worn < 0.7 * COHESION * (1.0 - abs(plastic_s) / SLIP_MAX)
+
+
+def test_shear_damage_weakens_the_spring_in_tension():
+    spring = MortarSpring()
+    sigma = -10.0
+    spring.walk(np.array([[sigma / KN, 0.0], [sigma / KN, 0.5 * SLIP_MAX]]))
+    left = 1.0 - spring.slip_total / SLIP_MAX
+    assert 0.5 < left < 0.8
+    # the shear force taken off (back to the plastic slip), then pulled open
+    ds = spring.history[2]
+    spring.to(sigma / KN, ds)
+    peak = max(spring.to(dn, ds)[0] for dn in np.linspace(0.0, 2 * PEAK, 2001))
+    assert peak == pytest.approx(left * FT, rel=1e-3)
+
+
+def test_a_spring_whose_cohesion_is_exhausted_carries_no_tension():
+    spring = MortarSpring()
+    spring.walk(np.array([[-10.0 / KN, 0.0], [-10.0 / KN, 1.5 * SLIP_MAX]]))
+    assert spring.history[4] & FAILED_SHEAR
+    assert spring.to(0.5 * PEAK, spring.ds)[0] == 0.0
+
+
+def test_each_mechanism_dissipates_what_its_rule_says():
+    # full opening: ½·F_tmax·w_max, all of it tension
+    spring = MortarSpring()
+    spring.walk(np.array([[0.0, 0.0], [1.2 * W_MAX, 0.0]]))
+    assert spring.dissipation[TENSION] == pytest.approx(0.5 * FT * W_MAX, rel=1e-12)
+    assert spring.dissipation[TENSION] == tension_dissipated(W_MAX, KN, FT, W_MAX)
+    # compressive yield to δp: F_y·|δp|
+    spring = MortarSpring()
+    spring.walk(np.array([[0.0, 0.0], [-3 * YIELD, 0.0], [-2 * YIELD, 0.0]]))
+    assert spring.dissipation[COMPRESSION] == pytest.approx(KN * YIELD * 2 * YIELD, rel=1e-9)
+    assert spring.dissipation[[TENSION, SHEAR_COHESION, SHEAR_FRICTION]].sum() == 0.0
+    # sliding under a fixed compression: friction = tan φ·σ·slip, cohesion = ∫ c_eff dslip
+    spring = MortarSpring()
+    sigma = 10.0
+    spring.walk(np.array([[-sigma / KN, 0.0], [-sigma / KN, 0.4 * SLIP_MAX]]))
+    slip = spring.slip_total
+    assert spring.dissipation[SHEAR_FRICTION] == pytest.approx(TAN_PHI * sigma * slip, rel=1e-9)
+    exact = COHESION * (slip - 0.5 * slip**2 / SLIP_MAX)
+    assert spring.dissipation[SHEAR_COHESION] == pytest.approx(exact, rel=1e-3)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_dissipation_never_decreases_and_closes_the_energy_balance(seed):
+    """A random mixed path of opening, closing, crushing and slipping: every increment of
+    every mechanism is ≥ 0 (asserted in MortarSpring.to), and the mechanisms together
+    account for the spring's work less its stored energy."""
+    rng = np.random.default_rng(seed)
+    corners = np.column_stack([rng.uniform(-3 * YIELD, 1.5 * W_MAX, 12),
+                               rng.uniform(-0.3 * SLIP_MAX, 0.3 * SLIP_MAX, 12)])
+    spring = MortarSpring()
+    before = spring.dissipation.copy()
+    for corner in corners:
+        spring.walk(np.array([[spring.dn, spring.ds], corner]))
+        assert np.all(spring.dissipation >= before)
+        before = spring.dissipation.copy()
+    dissipated = spring.work - spring.stored
+    assert dissipated > 0
+    assert spring.dissipation.sum() == pytest.approx(dissipated, rel=2e-3)

@@ -89,9 +89,10 @@ def _spring_forces_for(network, displacement):
     kernels.spring_forces(
         state.displacement, n.body_a, n.body_b, n.lever_a, n.lever_b, n.normal, n.kn, n.ks,
         n.law, n.tensile_force, n.yield_deformation, n.cohesion, n.tan_friction,
-        n.tan_residual, n.crack_width_max, n.slip_max, state.active, state.opening, state.plastic_n, state.plastic_s,
-        state.failed, state.force_n, state.force_s, state.delta_n, state.delta_s,
-        state.edge_force, state.spring_work)
+        n.tan_residual, n.crack_width_max, n.slip_max, state.active, state.opening,
+        state.plastic_n, state.plastic_s, state.slip_total, state.failed, state.force_n,
+        state.force_s, state.delta_n, state.delta_s, state.edge_force, state.spring_work,
+        state.dissipation)
     return state
 
 

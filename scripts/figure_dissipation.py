@@ -1,0 +1,54 @@
+"""The dissipation split of docs/DISSIPATION.md: the lab suite's compression (C2),
+direct tension, splitting, bending and biaxial (σ2/σ1 = 1) runs, full curves, each
+mechanism's share of the dissipated energy at the peak and at the end.
+
+    .venv/bin/python scripts/figure_dissipation.py [--set materials.model=coupled]
+                                                   [--name paper] [--out docs/figures]
+
+Writes dissipation-NAME.md (the table) and dissipation-NAME.json (the rows and every
+summary). About 8 minutes on the 2-core machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from mesocrete.io.json_values import plain_json
+from mesocrete.studies import dissipation, lab_suite
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--set", action="append", default=[], metavar="PATH=VALUE")
+    parser.add_argument("--name", default="paper")
+    parser.add_argument("--out", default="docs/figures", type=Path)
+    arguments = parser.parse_args()
+    overrides = {}
+    for assignment in arguments.set:
+        path, _, text = assignment.partition("=")
+        try:
+            overrides[path] = json.loads(text)
+        except json.JSONDecodeError:
+            overrides[path] = text
+
+    def on_run(name, summary):
+        print(f"{name:12s} {summary['n_cells']:6d} cells, peak {summary['peak_stress_mpa']:.3f} "
+              f"MPa, {summary['wall_time_s']:.1f} s", flush=True)
+
+    specs = lab_suite.suite_specs(tests=dissipation.SPLIT_TESTS, overrides=overrides)
+    runs = lab_suite.run_suite(specs, on_run=on_run)
+    rows = dissipation.split_rows(runs)
+    table = dissipation.markdown_table(rows)
+    print(table)
+    out = arguments.out
+    out.mkdir(parents=True, exist_ok=True)
+    (out / f"dissipation-{arguments.name}.md").write_text(table + "\n")
+    (out / f"dissipation-{arguments.name}.json").write_text(json.dumps(plain_json(
+        {"overrides": overrides, "rows": rows,
+         "summaries": {run.name: run.summary for run in runs}}), indent=1))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,72 @@
+"""Energy by mechanism on whole specimens (laws.py: tension, shear against the cohesion
+and against friction, compressive plasticity, plate friction; the solver's damping)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mesocrete.analysis import dissipation_split
+from mesocrete.geometry import build_mesh
+from mesocrete.mechanics.explicit import ExplicitMethod
+from mesocrete.mechanics.laws import MECHANISMS
+from mesocrete.mechanics.network import build_network
+from mesocrete.mechanics.state import SolverState
+from mesocrete.simulation import simulate
+
+from .conftest import small_spec
+
+
+def _cracking_spec(**solver):
+    return small_spec(aggregates=True, plates={"restraint": "friction"},
+                      loading={"strain_increment": 2e-4, "max_strain": 4e-3,
+                               "stop_stress_fraction": 0.5},
+                      solver=solver)
+
+
+def test_every_springs_dissipation_never_decreases_through_peak_and_softening():
+    spec = _cracking_spec()
+    mesh = build_mesh(spec)
+    network = build_network(mesh, spec)
+    state = SolverState.zeros(network)
+    method = ExplicitMethod(network, spec, state)
+    before = state.dissipation.copy()
+    peak = 0.0
+    for _ in range(18):     # 18 × 2e-4 of strain: to the peak and down the softening
+        method.advance(spec.loading.strain_increment * mesh.height, peak)
+        peak = max(peak, network.control_reaction(state.body_force))
+        assert np.all(state.dissipation >= before)
+        before = state.dissipation.copy()
+    assert np.count_nonzero(state.failed) > 0.05 * network.n_springs   # it did crack
+    # each spring: its mechanisms account for its work less its stored energy
+    stored = (0.5 * state.force_n * (state.delta_n - state.plastic_n)
+              + 0.5 * state.force_s * (state.delta_s - state.plastic_s))
+    dissipated = state.spring_work - stored
+    booked = state.dissipation.sum(axis=1)
+    assert np.max(np.abs(booked - dissipated)) < 1e-3 * np.max(dissipated)
+    assert abs(booked.sum() - dissipated.sum()) < 1e-3 * dissipated.sum()
+    for column, name in enumerate(MECHANISMS):
+        assert state.dissipation[:, column].sum() > 0, name   # every mechanism acted
+
+
+@pytest.mark.parametrize("method", ["explicit", "implicit"])
+def test_the_summary_splits_what_the_springs_dissipate(method):
+    result = simulate(_cracking_spec(method=method))
+    split = result.summary["dissipation"]
+    energy = result.summary["energy"]
+    springs = sum(split[f"{name}_n_mm"] for name in MECHANISMS)
+    assert springs == pytest.approx(energy["dissipated_energy"], rel=5e-3)
+    assert split["unattributed_n_mm"] == pytest.approx(
+        energy["dissipated_energy"] - springs, abs=1e-12)
+    assert split["damping_n_mm"] == energy["damping_energy"]
+    assert split["total_n_mm"] == pytest.approx(
+        energy["external_work"] - energy["elastic_energy"] - energy["kinetic_energy"],
+        rel=1e-3)
+    at_peak = split["at_peak"]
+    for name in (*MECHANISMS, "damping"):
+        assert 0.0 <= at_peak[f"{name}_n_mm"] <= split[f"{name}_n_mm"]
+    # the curve carries the split for every increment, each column nondecreasing
+    curve = result.curve
+    for name in MECHANISMS:
+        assert np.all(np.diff(curve[f"dissipated_{name}"]) >= 0.0)
+    assert dissipation_split(curve)["total_n_mm"] == split["total_n_mm"]
