@@ -144,7 +144,41 @@ class Mortar(_Model):
     poisson_ratio: float = Field(0.18, ge=0, lt=0.5, description="Poisson's ratio ν (-).")
 
 
+class CoupledLaw(_Model):
+    """Constants of the coupled law (materials.model = "coupled", mechanics/laws.py,
+    docs/SPRING_LAWS.md): one elliptic failure surface, one damage variable."""
+
+    shear_strength_ratio: float = Field(
+        2.0, gt=0, le=20,
+        description="q = F_s/F_t: shear strength at zero normal force over the tensile "
+                    "strength of a spring (-); with the compressive yield it fixes the "
+                    "ellipse. Calibrated once on C2's strength (docs/SPRING_LAWS.md).")
+    fracture_energy_n_per_m: float = Field(
+        50.0, gt=0, le=10_000,
+        description="Mode-I fracture energy of a mortar spring G_t (N/m): sets w_max = "
+                    "2·G_t/f_t (interfaces: their strength × the same w_max). Assumed, "
+                    "tens of N/m as measured on mortars; not fitted to the lab tests. "
+                    "Mode II follows from the surface: G_II/G_I = q²·kn/ks.")
+    friction_angle_deg: float = Field(
+        31.0, ge=0, lt=89,
+        description="Friction angle of the slider that the damaged share of a spring "
+                    "carries (deg): tan 31° = 0.6, the shear-friction coefficient of "
+                    "concrete cracks in design codes (ACI 318: 0.6 to 1.0).")
+
+    def crack_width_for(self, tensile_strength_mpa: float) -> float:
+        """w_max (mm) of linear softening that dissipates G_t: 2·G_t/f_t (G_t in N/mm)."""
+        return 2.0 * self.fracture_energy_n_per_m * 1e-3 / tensile_strength_mpa
+
+
 class Materials(_Model):
+    model: Literal["paper", "coupled"] = Field(
+        "paper",
+        description="Spring laws: 'paper' (the paper's laws, §3.1: tension softening, "
+                    "Mohr–Coulomb shear with slip-softening cohesion, compressive "
+                    "plasticity) or 'coupled' (one elliptic failure surface in normal–shear "
+                    "space with one damage variable and friction on the damaged share; "
+                    "materials.coupled). docs/SPRING_LAWS.md compares them.")
+    coupled: CoupledLaw = CoupledLaw()
     mortar: Mortar = Mortar()
     aggregate_elastic_modulus_mpa: float = Field(
         21876.0, gt=0, le=1e7,

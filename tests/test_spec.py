@@ -179,3 +179,17 @@ def test_presets_of_every_test():
     tpb = preset("TPB").geometry
     assert (tpb.height_mm, tpb.span_mm, tpb.notch_depth_mm) == (100, 300, 50)
     assert preset("BR").geometry.width_mm == 100 and preset("BX05").loading.stress_ratio == 0.5
+
+
+def test_the_material_model_is_paper_or_coupled():
+    assert SpecimenSpec().materials.model == "paper"
+    coupled = SpecimenSpec.model_validate({"materials": {"model": "coupled"}})
+    assert coupled.materials.coupled.shear_strength_ratio > 0
+    # the coupled law's w_max dissipates its G_t in linear softening: G = ½·f_t·w_max
+    law = coupled.materials.coupled
+    f_t = coupled.materials.mortar.tensile_strength_mpa
+    assert 0.5 * f_t * law.crack_width_for(f_t) * 1e3 == pytest.approx(law.fracture_energy_n_per_m)
+    with pytest.raises(ValidationError, match="materials.model"):
+        SpecimenSpec.model_validate({"materials": {"model": "ldpm"}})
+    with pytest.raises(ValidationError, match="shear_strength_ratio"):
+        SpecimenSpec.model_validate({"materials": {"coupled": {"shear_strength_ratio": 0}}})

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..spec import Solver, SpecimenSpec
 from . import kernels
-from .laws import LAW_SOFTENING
+from .laws import CRACKING_LAWS
 from .network import Network
 from .state import IncrementOutcome, SolverError, SolverState
 from .stiffness import TimeStep, UnstableTimeStepError, stable_time_step
@@ -129,7 +129,7 @@ class ExplicitMethod:
         materials = spec.materials
         # Per-step plate movement: a small fraction of a typical spring's cracking
         # deformation ...
-        softening = network.law == LAW_SOFTENING
+        softening = np.isin(network.law, CRACKING_LAWS)
         cracking = (network.tensile_force[softening] / network.kn[softening]
                     if softening.any() else
                     np.array([materials.mortar.tensile_strength_mpa

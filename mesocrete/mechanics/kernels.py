@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .laws import spring_law
+from .laws import spring_law, stored_energy
 
 STATUS_CONVERGED, STATUS_MAX_ITERATIONS, STATUS_NOT_FINITE, STATUS_ENERGY_GROWTH = 0, 1, 2, 3
 
@@ -179,6 +179,17 @@ def gather_and_integrate(edge_force, offsets, edge_index, is_b, free, active, ma
             energy += 0.5 * mass[body, c] * v_new * v_new
         damping_work[body] += dissipated
         kinetic[body] = energy
+
+
+@njit(parallel=True, cache=True)
+def stored_energies(law, kn, ks, tensile_force, crack_width_max, delta_n, delta_s, force_n,
+                    force_s, opening, plastic_n, plastic_s, out):
+    """out[p] = the elastic energy spring p holds (laws.stored_energy)."""
+    for p in prange(len(delta_n)):
+        e = p // 2
+        out[p] = stored_energy(law[e], delta_n[p], delta_s[p], force_n[p], force_s[p], kn[e],
+                               ks[e], tensile_force[e], crack_width_max, opening[p],
+                               plastic_n[p], plastic_s[p])
 
 
 @njit(cache=True)

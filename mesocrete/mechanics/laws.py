@@ -51,7 +51,10 @@ import math
 
 from numba import njit
 
-LAW_ELASTIC, LAW_SOFTENING, LAW_CONTACT_BONDED, LAW_CONTACT_FRICTION = 0, 1, 2, 3
+LAW_ELASTIC, LAW_SOFTENING, LAW_CONTACT_BONDED, LAW_CONTACT_FRICTION, LAW_COUPLED = range(5)
+#: The laws of springs that crack (materials.model "paper": LAW_SOFTENING, "coupled":
+#: LAW_COUPLED).
+CRACKING_LAWS = (LAW_SOFTENING, LAW_COUPLED)
 FAILED_TENSION, FAILED_SHEAR = 1, 2
 
 #: Columns of the per-spring dissipation array, one per mechanism.
@@ -161,6 +164,148 @@ def mohr_coulomb_shear(delta_s, ks, normal_force, cohesion, tan_friction, tan_re
         frictional * slip
 
 
+# --- the coupled law (materials.model = "coupled") --------------------------------------
+#
+# One failure surface and one damage variable for tension and shear (after the elliptic
+# envelope of Grassl's lattice damage models, OOFEM "latticedamage"; docs/SPRING_LAWS.md):
+#   * Surface: the ellipse in (Fn, Fs) through the tensile strength F_t (Fs = 0), the shear
+#     strength F_s = q·F_t at Fn = 0 and the compressive yield force F_c = kn·δ_cmax
+#     (Fs = 0), symmetric in Fs.
+#   * Loading: ρ = |F_e| / |the surface's point on the ray of F_e|, F_e = (kn·δn_e, ks·δs)
+#     the undamaged force (δn_e = δn − δp); κ = the largest ρ reached (stored as the
+#     equivalent opening κ·F_t/kn in `opening`, mm: in pure tension, the opening itself).
+#   * Damage: linear softening in κ, 1 − D = s(κ)/κ with s = (κ_f − κ)/(κ_f − 1), κ_f =
+#     w_max·kn/F_t: in pure tension exactly the paper's law (F_t to zero at w_max, secant
+#     unloading). The same softening in every direction ties the energies of the modes:
+#     G_II/G_I = q²·kn/ks (the energy ½·F0²·κ_f/k of each direction).
+#   * Forces: Fn = (1 − D)·kn·δn_e when open, kn·δn_e when closed (a crack carries
+#     compression; plastic at F_c as the paper's law); Fs = (1 − D)·ks·δs + (1 − s)·F_f,
+#     where F_f is a Coulomb slider (ks, capacity tan φ·max(−Fn, 0)) weighted by the
+#     share of the strength lost, 1 − s(κ): the shear force goes from the surface to
+#     friction, never above the larger of the two, and a crushed or sheared spring keeps
+#     only friction. (Weighted by D instead, the sum overshoots both by up to half.)
+# Dissipation: what the damage releases (exact along a fixed direction), to tension and to
+# shear (cohesion) by the shares of the elastic energy, less what the slider takes up;
+# (1 − s)·tan φ·|Fn|·|Δslip| to friction; F_c·|Δδp| to compression.
+
+
+@njit(cache=True, inline="always")
+def ellipse_ratio(fn, fs, tensile_force, shear_force, compressive_force):
+    """ρ ≥ 0: the force (fn, fs) as a fraction of the point where its ray from the
+    origin meets the ellipse through F_t, (0, ±F_s) and −F_c (1 on the surface)."""
+    half = 0.5 * (tensile_force + compressive_force)
+    centre = 0.5 * (tensile_force - compressive_force)
+    axis_s = shear_force * half / math.sqrt(tensile_force * compressive_force)
+    quadratic = (fn / half) ** 2 + (fs / axis_s) ** 2
+    if quadratic == 0.0:
+        return 0.0
+    linear = fn * centre / (half * half)
+    constant = (centre / half) ** 2 - 1.0
+    scale = (linear + math.sqrt(linear * linear - quadratic * constant)) / quadratic
+    return 1.0 / scale
+
+
+@njit(cache=True, inline="always")
+def coupled_strength_left(kappa, kappa_failure):
+    """s(κ): the share of the strength left, 1 up to the surface, linear to 0 at κ_f."""
+    if kappa <= 1.0:
+        return 1.0
+    if kappa_failure <= 1.0 or kappa >= kappa_failure:
+        return 0.0
+    return (kappa_failure - kappa) / (kappa_failure - 1.0)
+
+
+@njit(cache=True, inline="always")
+def coupled_dissipated(kappa, kappa_failure):
+    """g(κ): what a spring loaded along one direction to κ has dissipated, in units of
+    twice its elastic energy at the surface (κ = 1): the work ½ + ∫₁^κ s less the stored
+    ½·s(κ)·κ (in pure tension g·kn·(F_t/kn)² is the paper law's D_t)."""
+    if kappa <= 1.0:
+        return 0.0
+    if kappa_failure <= 1.0:
+        return 0.5
+    if kappa >= kappa_failure:
+        return 0.5 * kappa_failure
+    excess = kappa - 1.0
+    work = 0.5 + excess - 0.5 * excess * excess / (kappa_failure - 1.0)
+    return work - 0.5 * coupled_strength_left(kappa, kappa_failure) * kappa
+
+
+@njit(cache=True, inline="always")
+def coupled_damage(kappa, kappa_failure):
+    """D(κ) = 1 − s(κ)/κ: the secant of linear softening in the normalized loading κ."""
+    if kappa <= 1.0:
+        return 0.0
+    return 1.0 - coupled_strength_left(kappa, kappa_failure) / kappa
+
+
+@njit(cache=True, inline="always")
+def coupled_law(dn, ds, kn, ks, tensile_force, yield_deformation, shear_force, tan_friction,
+                crack_width_max, opening, plastic_n, plastic_s, slip_total, failed):
+    """Forces of a coupled-law spring; returns spring_law's tuple."""
+    elastic = dn - plastic_n
+    d_compression = 0.0
+    if elastic < -yield_deformation:
+        plastic_before = plastic_n
+        plastic_n = dn + yield_deformation
+        elastic = -yield_deformation
+        d_compression = kn * yield_deformation * (plastic_before - plastic_n)
+    peak_opening = tensile_force / kn
+    kappa_before = opening / peak_opening
+    ratio = ellipse_ratio(kn * elastic, ks * ds, tensile_force, shear_force,
+                          kn * yield_deformation)
+    kappa = max(kappa_before, ratio)
+    kappa_failure = crack_width_max / peak_opening
+    damage_before = coupled_damage(kappa_before, kappa_failure)
+    damage = coupled_damage(kappa, kappa_failure)
+    lost_before = 1.0 - coupled_strength_left(kappa_before, kappa_failure)
+    lost = 1.0 - coupled_strength_left(kappa, kappa_failure)
+    fn = (1.0 - damage) * kn * elastic if elastic > 0.0 else kn * elastic
+    slider, plastic_after, _ = friction_shear(ds, ks, fn, tan_friction, plastic_s)
+    slip = abs(plastic_after - plastic_s)
+    fs = (1.0 - damage) * ks * ds + lost * slider
+    # What the damage released, exact along a fixed direction (coupled_dissipated), split
+    # between the modes by their shares of the elastic energy
+    d_tension = 0.0
+    d_cohesion = 0.0
+    normal_energy = 0.5 * kn * elastic * elastic if elastic > 0.0 else 0.0
+    shear_energy = 0.5 * ks * ds * ds
+    if kappa > kappa_before and normal_energy + shear_energy > 0.0:
+        energy = normal_energy + shear_energy
+        released = 2.0 * energy / (kappa * kappa) * (
+            coupled_dissipated(kappa, kappa_failure)
+            - coupled_dissipated(kappa_before, kappa_failure))
+        d_tension = released * normal_energy / energy
+        d_cohesion = (released * shear_energy / energy
+                      - 0.5 * (lost - lost_before) * slider * slider / ks)
+        if d_cohesion < 0.0:
+            d_cohesion = 0.0   # the slider took more than the spring released: not booked
+    d_friction = lost * abs(slider) * slip if slip > 0.0 else 0.0
+    if kappa > 1.0:
+        failed |= FAILED_TENSION
+    if damage >= 1.0:
+        failed |= FAILED_SHEAR
+    return fn, fs, kappa * peak_opening, plastic_n, plastic_after, slip_total + slip, failed, \
+        d_tension, d_cohesion, d_friction, d_compression, 0.0
+
+
+@njit(cache=True, inline="always")
+def stored_energy(kind, dn, ds, fn, fs, kn, ks, tensile_force, crack_width_max, opening,
+                  plastic_n, plastic_s):
+    """Elastic energy a spring holds (N·mm): ½Fn·δn_e + ½Fs·δs_e for the laws with one
+    shear offset; the coupled law's shear is two springs in parallel, the undamaged share
+    (1 − D)·ks·δs and the slider's (1 − s)·ks·(δs − slip)."""
+    normal = 0.5 * fn * (dn - plastic_n)
+    if kind != LAW_COUPLED:
+        return normal + 0.5 * fs * (ds - plastic_s)
+    peak_opening = tensile_force / kn
+    kappa, kappa_failure = opening / peak_opening, crack_width_max / peak_opening
+    damage = coupled_damage(kappa, kappa_failure)
+    lost = 1.0 - coupled_strength_left(kappa, kappa_failure)
+    slider = ds - plastic_s
+    return normal + 0.5 * ks * ((1.0 - damage) * ds * ds + lost * slider * slider)
+
+
 @njit(cache=True, inline="always")
 def contact_normal(delta_n, kn):
     """Plate contact: compression only (the plate may lift off)."""
@@ -197,6 +342,11 @@ def spring_law(dn, ds, kind, kn, ks, tensile_force, yield_deformation, cohesion,
     if kind == LAW_CONTACT_BONDED:
         return contact_normal(dn, kn), ks * ds, opening, plastic_n, plastic_s, slip_total, \
             failed, 0.0, 0.0, 0.0, 0.0, 0.0
+    if kind == LAW_COUPLED:
+        # the cohesion slot carries the shear strength F_s, as the tensile strength's
+        return coupled_law(dn, ds, kn, ks, tensile_force, yield_deformation, cohesion,
+                           tan_friction, crack_width_max, opening, plastic_n, plastic_s,
+                           slip_total, failed)
     if kind == LAW_CONTACT_FRICTION:
         fn = contact_normal(dn, kn)
         fs, plastic_s, d_plate = friction_shear(ds, ks, fn, tan_friction, plastic_s)

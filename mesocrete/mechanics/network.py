@@ -25,7 +25,7 @@ import numpy as np
 from ..geometry.mesh import FACET_AGGREGATE, FACET_INTERFACE, PHASE_AGGREGATE, Mesh
 from ..spec import SpecimenSpec
 from . import kernels
-from .laws import LAW_ELASTIC, LAW_SOFTENING, tan_deg
+from .laws import LAW_COUPLED, LAW_ELASTIC, LAW_SOFTENING, tan_deg
 from .setups import ROLE_DRIVEN, ROLE_SERVO, cmod_cells, plate_edges, setup_of
 
 GAUSS_OFFSET = 0.5 / np.sqrt(3.0)  # integration points at ±b/(2√3) from the midpoint
@@ -162,7 +162,15 @@ def build_network(mesh: Mesh, spec: SpecimenSpec) -> Network:
     strength = np.where(interface, m.interface_strength_factor, 1.0)
     f_t = m.mortar.tensile_strength_mpa
     half_area = 0.5 * mesh.facet_length * t  # each integration point carries b/2
-    facet_law = np.where(kind == FACET_AGGREGATE, LAW_ELASTIC, LAW_SOFTENING).astype(np.int8)
+    coupled = m.model == "coupled"
+    cracking_law = LAW_COUPLED if coupled else LAW_SOFTENING
+    facet_law = np.where(kind == FACET_AGGREGATE, LAW_ELASTIC, cracking_law).astype(np.int8)
+    # the coupled law: the cohesion slot holds the shear strength F_s = q·F_t, the
+    # friction that of the damaged share's slider, w_max that of G_t (laws.py)
+    cohesion_factor = m.coupled.shear_strength_ratio if coupled else m.cohesion_factor
+    friction_deg = m.coupled.friction_angle_deg if coupled else m.friction_angle_deg
+    crack_width_max = (m.coupled.crack_width_for(m.mortar.tensile_strength_mpa) if coupled
+                       else m.crack_width_max_mm)
 
     # ---- plate contacts ---------------------------------------------------------------
     plate_of_edge = plate_edges(setup, mesh)
@@ -192,9 +200,8 @@ def build_network(mesh: Mesh, spec: SpecimenSpec) -> Network:
     zeros_c = np.zeros(n_contacts)
     tensile_force = np.concatenate([f_t * strength * half_area, zeros_c])
     yield_deformation = np.concatenate([m.compressive_strain_factor * (h1 + h2), zeros_c])
-    cohesion = np.concatenate([m.cohesion_factor * f_t * strength * half_area, zeros_c])
-    tan_friction = np.concatenate([np.full(n_facets, tan_deg(m.friction_angle_deg)),
-                                   contact_mu])
+    cohesion = np.concatenate([cohesion_factor * f_t * strength * half_area, zeros_c])
+    tan_friction = np.concatenate([np.full(n_facets, tan_deg(friction_deg)), contact_mu])
     tan_residual = np.concatenate([np.full(n_facets, tan_deg(m.residual_friction_angle_deg)),
                                    contact_mu])
 
@@ -234,7 +241,7 @@ def build_network(mesh: Mesh, spec: SpecimenSpec) -> Network:
         real_mass=real_mass, free=free, body_a=body_a, body_b=body_b, normal=normal,
         kn=kn, ks=ks, law=law, tensile_force=tensile_force,
         yield_deformation=yield_deformation, cohesion=cohesion, tan_friction=tan_friction,
-        tan_residual=tan_residual, crack_width_max=m.crack_width_max_mm,
+        tan_residual=tan_residual, crack_width_max=crack_width_max,
         slip_max=m.shear_slip_max_mm, point=point,
         lever_a=lever_a, lever_b=lever_b, body_edge_offsets=offsets,
         body_edge_index=index, body_edge_is_b=is_b,

@@ -26,7 +26,7 @@ from ..geometry.mesh import SIDE_LEFT, SIDE_RIGHT, Mesh
 from ..spec import SpecimenSpec
 from .explicit import ExplicitMethod, solver_threads
 from .implicit import ImplicitMethod
-from .laws import LAW_SOFTENING
+from .laws import CRACKING_LAWS
 from .network import Network
 from .result import Frame, curve_columns
 from .setups import Setup, setup_of
@@ -77,7 +77,7 @@ def crack_width_per_facet(network: Network, state: SolverState) -> np.ndarray:
     """Inelastic opening (mm) of each facet: max over its two points of δ − F/kn."""
     n = 2 * network.n_facets
     kn = network.per_spring(network.kn[: network.n_facets])
-    softening = network.per_spring(network.law[: network.n_facets]) == LAW_SOFTENING
+    softening = np.isin(network.per_spring(network.law[: network.n_facets]), CRACKING_LAWS)
     elastic = state.delta_n[:n] - state.plastic_n[:n]
     width = np.where(softening & (elastic > 0), elastic - state.force_n[:n] / kn, 0.0)
     return np.maximum(width, 0.0).reshape(-1, 2).max(axis=1).astype(np.float32)
@@ -177,7 +177,7 @@ def _solve(mesh, network, spec, on_progress) -> SolveOutput:
     measure = _Measures(mesh, network, setup)
     height, area = setup.strain_length, measure.stress_area
     left, right = _lateral_cells(mesh)
-    n_softening_springs = 2 * int((network.law == LAW_SOFTENING).sum())
+    n_softening_springs = 2 * int(np.isin(network.law, CRACKING_LAWS).sum())
 
     increment = loading.strain_increment
     rows: list[dict] = []
@@ -235,7 +235,7 @@ def _solve(mesh, network, spec, on_progress) -> SolveOutput:
         rows.append({"strain": strain, "stress_mpa": stress, "force_n": reaction,
                      "displacement_mm": control, "lateral_strain": lateral,
                      "volumetric_strain": lateral - strain, **measure.extra(state),
-                     **state.energies(), "n_cracked": cracked,
+                     **state.energies(network), "n_cracked": cracked,
                      "iterations": outcome.iterations})
 
         is_peak = stress > stop.peak_stress

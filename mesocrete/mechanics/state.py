@@ -77,12 +77,19 @@ class SolverState:
             algorithmic_work=np.zeros(ns), active=np.ones(nb, np.uint8))
 
     # --- energies (N·mm) ----------------------------------------------------------------
-    def stored_energy(self) -> float:
-        return float(np.sum(0.5 * self.force_n * (self.delta_n - self.plastic_n)
-                            + 0.5 * self.force_s * (self.delta_s - self.plastic_s)))
+    def stored_energy(self, network: Network) -> float:
+        """The springs' elastic energy (laws.stored_energy), summed in index order."""
+        from .kernels import stored_energies
 
-    def energies(self) -> dict[str, float]:
-        stored = self.stored_energy()
+        n = network
+        per_spring = np.empty(n.n_springs)
+        stored_energies(n.law, n.kn, n.ks, n.tensile_force, n.crack_width_max, self.delta_n,
+                        self.delta_s, self.force_n, self.force_s, self.opening, self.plastic_n,
+                        self.plastic_s, per_spring)
+        return float(np.sum(per_spring))
+
+    def energies(self, network: Network) -> dict[str, float]:
+        stored = self.stored_energy(network)
         work = float(np.sum(self.spring_work))
         return {
             "external_work": float(self.external_work[0]),

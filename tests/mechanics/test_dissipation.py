@@ -9,6 +9,7 @@ import pytest
 from mesocrete.analysis import dissipation_split
 from mesocrete.geometry import build_mesh
 from mesocrete.mechanics.explicit import ExplicitMethod
+from mesocrete.mechanics.kernels import stored_energies
 from mesocrete.mechanics.laws import MECHANISMS
 from mesocrete.mechanics.network import build_network
 from mesocrete.mechanics.state import SolverState
@@ -17,30 +18,35 @@ from mesocrete.simulation import simulate
 from .conftest import small_spec
 
 
-def _cracking_spec(**solver):
+def _cracking_spec(model="paper", **solver):
     return small_spec(aggregates=True, plates={"restraint": "friction"},
-                      loading={"strain_increment": 2e-4, "max_strain": 4e-3,
+                      materials={"model": model},
+                      loading={"strain_increment": 2e-4, "max_strain": 6e-3,
                                "stop_stress_fraction": 0.5},
                       solver=solver)
 
 
-def test_every_springs_dissipation_never_decreases_through_peak_and_softening():
-    spec = _cracking_spec()
+@pytest.mark.parametrize("model", ["paper", "coupled"])
+def test_every_springs_dissipation_never_decreases_through_peak_and_softening(model):
+    spec = _cracking_spec(model)
     mesh = build_mesh(spec)
     network = build_network(mesh, spec)
     state = SolverState.zeros(network)
     method = ExplicitMethod(network, spec, state)
     before = state.dissipation.copy()
     peak = 0.0
-    for _ in range(18):     # 18 × 2e-4 of strain: to the peak and down the softening
+    for _ in range(25):     # 25 × 2e-4 of strain: to the peak and down the softening
         method.advance(spec.loading.strain_increment * mesh.height, peak)
         peak = max(peak, network.control_reaction(state.body_force))
         assert np.all(state.dissipation >= before)
         before = state.dissipation.copy()
     assert np.count_nonzero(state.failed) > 0.05 * network.n_springs   # it did crack
     # each spring: its mechanisms account for its work less its stored energy
-    stored = (0.5 * state.force_n * (state.delta_n - state.plastic_n)
-              + 0.5 * state.force_s * (state.delta_s - state.plastic_s))
+    stored = np.empty(network.n_springs)
+    n = network
+    stored_energies(n.law, n.kn, n.ks, n.tensile_force, n.crack_width_max, state.delta_n,
+                    state.delta_s, state.force_n, state.force_s, state.opening,
+                    state.plastic_n, state.plastic_s, stored)
     dissipated = state.spring_work - stored
     booked = state.dissipation.sum(axis=1)
     assert np.max(np.abs(booked - dissipated)) < 1e-3 * np.max(dissipated)
@@ -49,9 +55,10 @@ def test_every_springs_dissipation_never_decreases_through_peak_and_softening():
         assert state.dissipation[:, column].sum() > 0, name   # every mechanism acted
 
 
-@pytest.mark.parametrize("method", ["explicit", "implicit"])
-def test_the_summary_splits_what_the_springs_dissipate(method):
-    result = simulate(_cracking_spec(method=method))
+@pytest.mark.parametrize("model, method", [("paper", "explicit"), ("paper", "implicit"),
+                                           ("coupled", "explicit")])
+def test_the_summary_splits_what_the_springs_dissipate(model, method):
+    result = simulate(_cracking_spec(model, method=method))
     split = result.summary["dissipation"]
     energy = result.summary["energy"]
     springs = sum(split[f"{name}_n_mm"] for name in MECHANISMS)

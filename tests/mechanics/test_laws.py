@@ -11,6 +11,7 @@ from mesocrete.mechanics.laws import (
     COMPRESSION,
     FAILED_SHEAR,
     FAILED_TENSION,
+    LAW_COUPLED,
     LAW_SOFTENING,
     MECHANISMS,
     SHEAR_COHESION,
@@ -21,6 +22,7 @@ from mesocrete.mechanics.laws import (
     mohr_coulomb_shear,
     softening_normal,
     spring_law,
+    stored_energy,
     tension_dissipated,
     tension_envelope,
     tension_fracture_energy,
@@ -185,15 +187,17 @@ class MortarSpring:
     """One integration point driven along a (δn, δs) path, as the kernels drive it: its
     history, its dissipation by mechanism and its trapezoidal work."""
 
-    def __init__(self):
+    def __init__(self, kind=LAW_SOFTENING, tan_friction=TAN_PHI):
+        self.kind, self.tan_friction = kind, tan_friction
         self.history = (0.0, 0.0, 0.0, 0.0, 0)  # opening, plastic_n, plastic_s, slip, failed
         self.dissipation = np.zeros(len(MECHANISMS))
         self.work = 0.0
         self.dn = self.ds = self.fn = self.fs = 0.0
 
     def to(self, dn, ds):
-        fn, fs, *history, = spring_law(dn, ds, LAW_SOFTENING, KN, KS, FT, YIELD, COHESION,
-                                       TAN_PHI, TAN_RES, W_MAX, SLIP_MAX, *self.history)
+        fn, fs, *history, = spring_law(dn, ds, self.kind, KN, KS, FT, YIELD, COHESION,
+                                       self.tan_friction, TAN_RES, W_MAX, SLIP_MAX,
+                                       *self.history)
         self.history = tuple(history[:5])
         increments = np.array(history[5:])
         assert np.all(increments >= 0.0), increments
@@ -211,7 +215,8 @@ class MortarSpring:
     @property
     def stored(self):
         opening, plastic_n, plastic_s, _, _ = self.history
-        return 0.5 * self.fn * (self.dn - plastic_n) + 0.5 * self.fs * (self.ds - plastic_s)
+        return stored_energy(self.kind, self.dn, self.ds, self.fn, self.fs, KN, KS, FT, W_MAX,
+                             opening, plastic_n, plastic_s)
 
     @property
     def slip_total(self):
@@ -278,15 +283,16 @@ def test_each_mechanism_dissipates_what_its_rule_says():
     assert spring.dissipation[SHEAR_COHESION] == pytest.approx(exact, rel=1e-3)
 
 
+@pytest.mark.parametrize("kind", [LAW_SOFTENING, LAW_COUPLED])
 @pytest.mark.parametrize("seed", range(4))
-def test_dissipation_never_decreases_and_closes_the_energy_balance(seed):
+def test_dissipation_never_decreases_and_closes_the_energy_balance(seed, kind):
     """A random mixed path of opening, closing, crushing and slipping: every increment of
     every mechanism is ≥ 0 (asserted in MortarSpring.to), and the mechanisms together
     account for the spring's work less its stored energy."""
     rng = np.random.default_rng(seed)
     corners = np.column_stack([rng.uniform(-3 * YIELD, 1.5 * W_MAX, 12),
                                rng.uniform(-0.3 * SLIP_MAX, 0.3 * SLIP_MAX, 12)])
-    spring = MortarSpring()
+    spring = MortarSpring(kind)
     before = spring.dissipation.copy()
     for corner in corners:
         spring.walk(np.array([[spring.dn, spring.ds], corner]))
@@ -295,3 +301,47 @@ def test_dissipation_never_decreases_and_closes_the_energy_balance(seed):
     dissipated = spring.work - spring.stored
     assert dissipated > 0
     assert spring.dissipation.sum() == pytest.approx(dissipated, rel=2e-3)
+
+
+# --- the coupled law (materials.model = "coupled"): COHESION is its shear strength F_s ----
+
+Q = COHESION / FT        # the shear strength ratio of these constants
+
+
+def test_coupled_law_in_pure_tension_is_the_papers_law():
+    path = np.concatenate([np.linspace(0, 0.7 * W_MAX, 300), np.linspace(0.7 * W_MAX, 0, 50),
+                           np.linspace(0, 1.2 * W_MAX, 400)])
+    paper, coupled = MortarSpring(LAW_SOFTENING), MortarSpring(LAW_COUPLED)
+    for delta in path:
+        assert coupled.to(delta, 0.0)[0] == pytest.approx(paper.to(delta, 0.0)[0], abs=1e-12)
+    assert coupled.dissipation[TENSION] == pytest.approx(0.5 * FT * W_MAX, rel=2e-3)
+
+
+@pytest.mark.parametrize("compression", [0.0, 10.0, 25.0])
+def test_coupled_strength_follows_the_ellipse_then_friction_remains(compression):
+    """Sheared under a fixed compression: the peak lies on the ellipse through F_t,
+    (0, ±F_s) and −F_c (or on the friction line, where that is higher: near the cap);
+    softened to the end, only the slider's friction is left."""
+    spring = MortarSpring(LAW_COUPLED)
+    dn = -compression / KN
+    shear_path = np.linspace(0.0, 40 * W_MAX, 8000)
+    forces = np.array([spring.to(dn, ds)[1] for ds in shear_path])
+    f_c = KN * YIELD
+    half, centre = 0.5 * (FT + f_c), 0.5 * (FT - f_c)
+    axis_s = COHESION * half / math.sqrt(FT * f_c)
+    on_ellipse = axis_s * math.sqrt(1.0 - ((-compression - centre) / half) ** 2)
+    friction = TAN_PHI * compression
+    # the peak: on the ellipse, or the friction where that is larger (never above both)
+    assert forces.max() == pytest.approx(max(on_ellipse, friction), rel=2e-3)
+    assert forces[-1] == pytest.approx(friction, rel=1e-9, abs=1e-12)
+    assert spring.history[4] & FAILED_SHEAR
+
+
+def test_coupled_mode_ii_energy_is_tied_to_mode_i_by_q_squared_kn_over_ks():
+    tension, shear = MortarSpring(LAW_COUPLED), MortarSpring(LAW_COUPLED, tan_friction=0.0)
+    tension.walk(np.array([[0.0, 0.0], [1.2 * W_MAX, 0.0]]))
+    reach = 1.2 * W_MAX * (COHESION / FT) * KN / KS
+    shear.walk(np.array([[0.0, 0.0], [0.0, reach]]))
+    mode_i = tension.dissipation.sum()
+    mode_ii = shear.dissipation.sum()
+    assert mode_ii / mode_i == pytest.approx(Q**2 * KN / KS, rel=5e-3)

@@ -73,7 +73,7 @@ def test_reaction_floor_sets_the_criterion_scale(mortar_network):
 def test_energy_balance_over_a_loading_run(aggregate_network):
     spec, mesh, network = aggregate_network
     state, _, _ = relax_to(network, spec, STRAIN * mesh.height, tolerance=1e-6, ramp_steps=500)
-    energy = state.energies()
+    energy = state.energies(network)
     accounted = (energy["elastic_energy"] + energy["damping_energy"]
                  + energy["kinetic_energy"] + energy["dissipated_energy"])
     assert energy["external_work"] > 0
