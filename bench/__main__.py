@@ -3,7 +3,9 @@
     .venv/bin/python -m bench [--quick] [--only mesh,solver,...] [--markdown] [--json PATH]
 
 Sections (module): mesh (bench_mesh), solver (bench_solver), compile (bench_compile),
-runs (bench_runs), methods (bench_methods: explicit against implicit), stability (bench_stability), api (bench_api), viewer
+runs (bench_runs), methods (bench_methods: explicit against implicit), stability
+(bench_stability), laws (bench_laws: the coupled spring law against the paper's), api
+(bench_api), viewer
 (bench_viewer). --quick: the 48 000-cell solver mesh, the C1 and C5 full runs, the slow
 stability cases and the 20 000-cell viewer run are skipped, the API runs fewer requests.
 Each section that fails prints a row with its error instead of stopping the table.
@@ -119,13 +121,19 @@ def api_rows(quick: bool) -> list[Row]:
     return out
 
 
+def law_rows(quick: bool) -> list[Row]:
+    from bench import bench_laws
+    return bench_laws.rows(quick, repeats=2 if quick else 3)
+
+
 def viewer_rows(quick: bool) -> list[Row]:
     from bench import bench_viewer
     return bench_viewer.rows(quick)
 
 
 SECTIONS = {"mesh": mesh_rows, "solver": solver_rows, "compile": compile_rows,
-            "runs": run_rows, "methods": method_rows, "stability": stability_rows, "api": api_rows,
+            "runs": run_rows, "methods": method_rows, "stability": stability_rows,
+            "laws": law_rows, "api": api_rows,
             "viewer": viewer_rows}
 
 

@@ -24,6 +24,9 @@ def main() -> None:
     parser.add_argument("--set", action="append", default=[], metavar="PATH=VALUE")
     parser.add_argument("--name", default="paper")
     parser.add_argument("--out", default="docs/figures", type=Path)
+    parser.add_argument("--validate", action="store_true",
+                        help="also σ2/σ1 = 0.5 and the f_t, E sensitivity of C2, and write "
+                             "the validation table (lab_suite.validation_rows)")
     arguments = parser.parse_args()
     overrides = {}
     for assignment in arguments.set:
@@ -37,17 +40,28 @@ def main() -> None:
         print(f"{name:12s} {summary['n_cells']:6d} cells, peak {summary['peak_stress_mpa']:.3f} "
               f"MPa, {summary['wall_time_s']:.1f} s", flush=True)
 
-    specs = lab_suite.suite_specs(tests=dissipation.SPLIT_TESTS, overrides=overrides)
+    tests = dissipation.SPLIT_TESTS + (("biaxial-0.5",) if arguments.validate else ())
+    material = {k: v for k, v in overrides.items() if k.startswith("materials.")}
+    other = {k: v for k, v in overrides.items() if not k.startswith("materials.")}
+    specs = lab_suite.suite_specs(material, tests=tests, overrides=other)
     runs = lab_suite.run_suite(specs, on_run=on_run)
-    rows = dissipation.split_rows(runs)
+    rows = dissipation.split_rows([run for run in runs if run.name in dissipation.SPLIT_TESTS])
     table = dissipation.markdown_table(rows)
     print(table)
     out = arguments.out
     out.mkdir(parents=True, exist_ok=True)
     (out / f"dissipation-{arguments.name}.md").write_text(table + "\n")
-    (out / f"dissipation-{arguments.name}.json").write_text(json.dumps(plain_json(
-        {"overrides": overrides, "rows": rows,
-         "summaries": {run.name: run.summary for run in runs}}), indent=1))
+    record = {"overrides": overrides, "rows": rows,
+              "summaries": {run.name: run.summary for run in runs}}
+    if arguments.validate:
+        sensitivities = lab_suite.sensitivity(specs["compression"], on_run=on_run)
+        validation = lab_suite.validation_rows(runs, sensitivities)
+        record.update(sensitivities=sensitivities, validation=validation)
+        validation_table = lab_suite.markdown_table(validation)
+        print(validation_table)
+        (out / f"validation-{arguments.name}.md").write_text(validation_table + "\n")
+    (out / f"dissipation-{arguments.name}.json").write_text(json.dumps(plain_json(record),
+                                                                       indent=1))
 
 
 if __name__ == "__main__":

@@ -137,8 +137,10 @@ def validation_rows(runs: Sequence[SuiteRun], sensitivities: dict | None = None)
         run = by_name["bending"]
         g_f = run.summary["fracture_energy_n_per_m"]
         m = run.spec.materials
-        own = 0.5 * m.mortar.tensile_strength_mpa * m.crack_width_max_mm * 1000.0
+        own = (m.coupled.fracture_energy_n_per_m if m.model == "coupled" else
+               0.5 * m.mortar.tensile_strength_mpa * m.crack_width_max_mm * 1000.0)
         rows.append(_row("fracture energy G_F (N/m)", g_f, own,
+                         "the coupled law's own G_t" if m.model == "coupled" else
                          "the spring law's own ½ f_t w_max",
                          f"run to {run.spec.loading.stop_stress_fraction:g} × peak load"
                          if run.spec.loading.deliver == "full"
