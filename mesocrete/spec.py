@@ -312,6 +312,20 @@ class Solver(_Model):
                     "whose own out-of-balance force is negligible rest until a check finds "
                     "them out of balance again. Off by default: resting bodies lag their "
                     "neighbours and the relaxation takes longer (docs/BENCHMARKS.md).")
+    kinematics: Literal["small", "large"] = Field(
+        "small",
+        description="How a spring's deformation follows the bodies: 'small' (the facet's "
+                    "reference normal and levers, rotations linearised) or 'large' (the "
+                    "integration points move with each body's finite rotation and the "
+                    "facet's normal and tangent turn with the mean rotation of its two "
+                    "bodies; explicit method only). docs/SOLVER.md, 'Large displacements'.")
+
+
+#: Fields added after specs were archived whose default gives the results of the code
+#: before them, bitwise: at that default they are left out of the canonical JSON, so the
+#: hash (the archive's cache key) of every earlier spec is unchanged. Any other value is
+#: written, and makes a new hash.
+HASH_NEUTRAL_DEFAULTS: dict[str, Any] = {"solver.kinematics": "small"}
 
 
 def hash_canonical(canonical_json: str) -> str:
@@ -411,6 +425,11 @@ class SpecimenSpec(_Model):
                 raise ValueError("CMOD control moves the loading head as a servo inside the "
                                  "relaxation, which only the explicit method has: use "
                                  "solver.method 'explicit'")
+        if self.solver.kinematics == "large" and self.solver.method == "implicit":
+            raise ValueError("solver.kinematics 'large' needs the explicit method: the "
+                             "implicit method's Newton tangent has no geometric stiffness "
+                             "(it is the small-displacement one); use solver.method "
+                             "'explicit'")
         if test == "biaxial" and self.solver.method == "implicit":
             raise ValueError("the biaxial test holds its lateral stress with a "
                              "stress-controlled plate, which only the explicit method "
@@ -430,8 +449,16 @@ class SpecimenSpec(_Model):
         return self
 
     def canonical_json(self) -> str:
-        """Sorted keys, no whitespace, the name left out (a label does not change physics)."""
+        """Sorted keys, no whitespace, the name left out (a label does not change physics);
+        the fields of HASH_NEUTRAL_DEFAULTS left out at their default."""
         data = self.model_dump(mode="json", exclude={"name"})
+        for path, default in HASH_NEUTRAL_DEFAULTS.items():
+            *parents, leaf = path.split(".")
+            node = data
+            for key in parents:
+                node = node[key]
+            if node[leaf] == default:
+                del node[leaf]
         return json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
 
     def spec_hash(self) -> str:

@@ -49,11 +49,12 @@ def relax(network: Network, state: SolverState, timestep: TimeStep, *, max_steps
           skip_balanced: bool = False,
           energy_limit_factor: float = ENERGY_LIMIT_FACTOR,
           cmod_gain: float = 0.0, cmod_target: np.ndarray | None = None,
-          move_max: float = 0.0) -> tuple[int, int, float]:
+          move_max: float = 0.0, large: bool = False) -> tuple[int, int, float]:
     """One call of the relaxation kernel; returns (steps, status, residual ratio).
 
     Converged: out-of-balance norm ≤ tolerance · max(|plate reaction|, reaction_floor).
     cmod_gain > 0: CMOD control (kernels.relax), plate_step then raises the CMOD target.
+    large: large kinematics (solver.kinematics, kernels.spring_forces).
     """
     if cmod_target is None:
         cmod_target = np.zeros(1)
@@ -73,7 +74,7 @@ def relax(network: Network, state: SolverState, timestep: TimeStep, *, max_steps
             n.free, timestep.mass, n.lever, damping, timestep.dt, skip_balanced,
             s.displacement, s.velocity, s.body_force, s.opening, s.plastic_n, s.plastic_s,
             s.failed, s.force_n, s.force_s, s.delta_n, s.delta_s, s.edge_force, s.spring_work,
-            s.residual_sq, s.damping_work, s.kinetic, s.external_work, s.active)
+            s.residual_sq, s.damping_work, s.kinetic, s.external_work, s.active, large)
     finally:
         numba.set_num_threads(threads)
 
@@ -126,6 +127,7 @@ class ExplicitMethod:
         except UnstableTimeStepError as error:
             raise SolverError(str(error)) from None
         self.network, self.state, self.solver = network, state, spec.solver
+        self.large = spec.solver.kinematics == "large"
         materials = spec.materials
         # Per-step plate movement: a small fraction of a typical spring's cracking
         # deformation ...
@@ -162,7 +164,7 @@ class ExplicitMethod:
             reaction_floor=reaction_floor, check_every=self.solver.check_every,
             damping=self.solver.damping, skip_balanced=self.solver.skip_balanced,
             cmod_gain=self.cmod_gain, cmod_target=self.cmod_target,
-            move_max=self.plate_step_max)
+            move_max=self.plate_step_max, large=self.large)
         self.total_steps += steps
         check_status(status, self.total_steps, self.timestep)
         return IncrementOutcome(converged=status == kernels.STATUS_CONVERGED, advanced=True,
@@ -188,7 +190,7 @@ class ExplicitMethod:
             self.network, s, self.timestep, max_steps=self.solver.max_iterations,
             tolerance=tolerance, reaction_floor=reaction_floor,
             check_every=self.solver.check_every, damping=self.solver.damping,
-            skip_balanced=self.solver.skip_balanced)
+            skip_balanced=self.solver.skip_balanced, large=self.large)
         self.total_steps += steps
         check_status(status, self.total_steps, self.timestep)
         return IncrementOutcome(converged=status == kernels.STATUS_CONVERGED, advanced=True,

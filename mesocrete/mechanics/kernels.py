@@ -14,6 +14,18 @@ One step (central differences with local non-viscous damping):
 
 Sign conventions: a spring's force F (tension > 0 along its normal a→b) pulls body a by
 +F and body b by −F. Energies in N·mm.
+
+Kinematics (`large`, the last argument of spring_forces and relax; solver.kinematics):
+  small (0): the point's relative displacement from linearised rotations (u + θ×l), in the
+    facet's reference normal and tangent; forces act there at the reference levers.
+  large (1): each point as carried by each body, x + u + R(θ)·l, so a rigid motion of
+    any size deforms no spring; the facet's normal and tangent turn with the mean
+    rotation of its two bodies, n = R((θa + θb)/2)·n0 (the one frame that treats both
+    bodies alike and that a rigid rotation of both turns with them); the force acts along
+    the current n, t at the current levers R(θ)·l, and each body also gets the couple
+    −(Fn·δs − Fs·δn)/2 that the turning of the frame does work against. With it the
+    forces are the exact derivatives of the springs' energy in (δn, δs): the trapezoidal
+    spring work balances the plates' work and the spring forces have no net moment.
 """
 
 from __future__ import annotations
@@ -47,6 +59,61 @@ def point_load(fn, fs, nx, ny, lever_a, lever_b, p):
     fy = fn * ny + fs * nx
     return fx, fy, lever_a[p, 0] * fy - lever_a[p, 1] * fx, \
         -(lever_b[p, 0] * fy - lever_b[p, 1] * fx)
+
+
+@njit(cache=True, inline="always")
+def rotation_of(angle):
+    """(sin θ, cos θ − 1) of a body's rotation, the second as −2 sin²(θ/2): accurate to
+    rounding however small θ is."""
+    half = np.sin(0.5 * angle)
+    return np.sin(angle), -2.0 * half * half
+
+
+@njit(cache=True, inline="always")
+def turned(x, y, rotation):
+    """R(θ)·(x, y) − (x, y), with rotation = rotation_of(θ)."""
+    sine, cos_minus_one = rotation
+    return cos_minus_one * x - sine * y, sine * x + cos_minus_one * y
+
+
+@njit(cache=True, inline="always")
+def current_normal(normal, e, angle_a, angle_b):
+    """The edge's normal turned by the mean rotation of its two bodies (large kinematics)."""
+    angle = 0.5 * (angle_a + angle_b)
+    c = np.cos(angle)
+    s = np.sin(angle)
+    return c * normal[e, 0] - s * normal[e, 1], s * normal[e, 0] + c * normal[e, 1]
+
+
+@njit(cache=True, inline="always")
+def point_deformation_large(displacement, a, b, lever_a, lever_b, p, rotation_a,
+                            rotation_b, nx, ny):
+    """(δn, δs) of integration point p under large kinematics: d = (x_b + u_b + R_b·l_b)
+    − (x_a + u_a + R_a·l_a), and x + l is the point itself for both bodies, so
+    d = u_b − u_a + (R_b − I)·l_b − (R_a − I)·l_a; in the current normal (nx, ny) and
+    tangent (−ny, nx)."""
+    ax, ay = turned(lever_a[p, 0], lever_a[p, 1], rotation_a)
+    bx, by = turned(lever_b[p, 0], lever_b[p, 1], rotation_b)
+    dx = (displacement[b, 0] + bx) - (displacement[a, 0] + ax)
+    dy = (displacement[b, 1] + by) - (displacement[a, 1] + ay)
+    return dx * nx + dy * ny, -dx * ny + dy * nx
+
+
+@njit(cache=True, inline="always")
+def point_load_large(fn, fs, dn, ds, nx, ny, lever_a, lever_b, p, rotation_a, rotation_b):
+    """point_load under large kinematics: the force along the current normal and tangent,
+    moments at the current levers R(θ)·l, each body with the couple −(Fn·δs − Fs·δn)/2
+    of the turning frame (see the module docstring)."""
+    fx = fn * nx - fs * ny
+    fy = fn * ny + fs * nx
+    ax, ay = turned(lever_a[p, 0], lever_a[p, 1], rotation_a)
+    bx, by = turned(lever_b[p, 0], lever_b[p, 1], rotation_b)
+    ax += lever_a[p, 0]
+    ay += lever_a[p, 1]
+    bx += lever_b[p, 0]
+    by += lever_b[p, 1]
+    frame = 0.5 * (fn * ds - fs * dn)
+    return fx, fy, ax * fy - ay * fx - frame, -(bx * fy - by * fx) - frame
 
 
 @njit(cache=True, inline="always")
@@ -84,8 +151,10 @@ def gather_body(edge_force, offsets, edge_index, is_b, body):
 def spring_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks, law,
                   tensile_force, yield_deformation, cohesion, tan_friction, tan_residual,
                   crack_width_max, slip_max, active, opening, plastic_n, plastic_s, failed,
-                  force_n, force_s, delta_n, delta_s, edge_force, spring_work):
+                  force_n, force_s, delta_n, delta_s, edge_force, spring_work, large):
     """Update every edge's two integration points from the body displacements (n_bodies, 3).
+
+    large (0/1): the kinematics (module docstring).
 
     An edge between two bodies that are both at rest (active == 0) keeps its forces: its
     deformation has not changed since it was last computed.
@@ -102,13 +171,23 @@ def spring_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks
             continue
         nx = normal[e, 0]
         ny = normal[e, 1]
+        rotation_a = (0.0, 0.0)
+        rotation_b = (0.0, 0.0)
+        if large:
+            nx, ny = current_normal(normal, e, displacement[a, 2], displacement[b, 2])
+            rotation_a = rotation_of(displacement[a, 2])
+            rotation_b = rotation_of(displacement[b, 2])
         kind = law[e]
         fx_total = 0.0
         fy_total = 0.0
         moment_a = 0.0
         moment_b = 0.0
         for p in range(2 * e, 2 * e + 2):
-            dn, ds = point_deformation(displacement, a, b, lever_a, lever_b, p, nx, ny)
+            if large:
+                dn, ds = point_deformation_large(displacement, a, b, lever_a, lever_b, p,
+                                                 rotation_a, rotation_b, nx, ny)
+            else:
+                dn, ds = point_deformation(displacement, a, b, lever_a, lever_b, p, nx, ny)
             offset_before = plastic_n[p]
             fn, fs, opening[p], plastic_n[p], plastic_s[p], failed[p] = spring_law(
                 dn, ds, kind, kn[e], ks[e], tensile_force[e], yield_deformation[e],
@@ -120,7 +199,11 @@ def spring_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks
             force_s[p] = fs
             delta_n[p] = dn
             delta_s[p] = ds
-            fx, fy, on_a, on_b = point_load(fn, fs, nx, ny, lever_a, lever_b, p)
+            if large:
+                fx, fy, on_a, on_b = point_load_large(fn, fs, dn, ds, nx, ny, lever_a,
+                                                      lever_b, p, rotation_a, rotation_b)
+            else:
+                fx, fy, on_a, on_b = point_load(fn, fs, nx, ny, lever_a, lever_b, p)
             fx_total += fx
             fy_total += fy
             moment_a += on_a
@@ -238,7 +321,7 @@ def relax(max_steps, ramp_steps, plate_step, driven, drive, servo, servo_directi
           # state (in/out)
           displacement, velocity, body_force, opening, plastic_n, plastic_s, failed,
           force_n, force_s, delta_n, delta_s, edge_force, spring_work,
-          residual_sq, damping_work, kinetic, external_work, active):
+          residual_sq, damping_work, kinetic, external_work, active, large):
     """Move the driven plates by plate_step·drive per step for ramp_steps steps, then
     hold them and relax until the out-of-balance norm ≤ tolerance · max(|control
     reaction|, reaction_floor) (the solver passes the peak reaction reached so far as the
@@ -258,7 +341,8 @@ def relax(max_steps, ramp_steps, plate_step, driven, drive, servo, servo_directi
     until a later check finds it out of balance again. Its last kinetic energy is booked as
     damping. active (n_bodies,) uint8: 1 = integrated/recomputed.
 
-    external_work: 1-element array, accumulated. Returns (steps, status, residual ratio).
+    external_work: 1-element array, accumulated. large (0/1): the springs' kinematics
+    (spring_forces). Returns (steps, status, residual ratio).
     """
     status = STATUS_MAX_ITERATIONS
     ratio = np.inf
@@ -287,7 +371,7 @@ def relax(max_steps, ramp_steps, plate_step, driven, drive, servo, servo_directi
                       tensile_force, yield_deformation, cohesion, tan_friction,
                       tan_residual, crack_width_max, slip_max, active, opening, plastic_n,
                       plastic_s, failed, force_n, force_s, delta_n, delta_s, edge_force,
-                      spring_work)
+                      spring_work, large)
         gather_and_integrate(edge_force, offsets, edge_index, is_b, free, active, mass, lever,
                              damping, dt, displacement, velocity, body_force, residual_sq,
                              damping_work, kinetic)

@@ -91,7 +91,7 @@ def _spring_forces_for(network, displacement):
         n.law, n.tensile_force, n.yield_deformation, n.cohesion, n.tan_friction,
         n.tan_residual, n.crack_width_max, n.slip_max, state.active, state.opening, state.plastic_n, state.plastic_s,
         state.failed, state.force_n, state.force_s, state.delta_n, state.delta_s,
-        state.edge_force, state.spring_work)
+        state.edge_force, state.spring_work, 0)
     return state
 
 
