@@ -3,7 +3,8 @@
     .venv/bin/python -m bench [--quick] [--only mesh,solver,...] [--markdown] [--json PATH]
 
 Sections (module): mesh (bench_mesh), solver (bench_solver), compile (bench_compile),
-runs (bench_runs), methods (bench_methods: explicit against implicit), stability (bench_stability), api (bench_api), viewer
+runs (bench_runs), methods (bench_methods: explicit against implicit), kinematics
+(bench_kinematics: large against small), stability (bench_stability), api (bench_api), viewer
 (bench_viewer). --quick: the 48 000-cell solver mesh, the C1 and C5 full runs, the slow
 stability cases and the 20 000-cell viewer run are skipped, the API runs fewer requests.
 Each section that fails prints a row with its error instead of stopping the table.
@@ -66,6 +67,11 @@ def method_rows(quick: bool) -> list[Row]:
     return bench_methods.rows(quick)
 
 
+def kinematics_rows(quick: bool) -> list[Row]:
+    from bench import bench_kinematics
+    return bench_kinematics.rows(quick)
+
+
 def stability_rows(quick: bool) -> list[Row]:
     from bench import bench_stability
     return bench_stability.rows(quick)
@@ -125,7 +131,8 @@ def viewer_rows(quick: bool) -> list[Row]:
 
 
 SECTIONS = {"mesh": mesh_rows, "solver": solver_rows, "compile": compile_rows,
-            "runs": run_rows, "methods": method_rows, "stability": stability_rows, "api": api_rows,
+            "runs": run_rows, "methods": method_rows, "kinematics": kinematics_rows,
+            "stability": stability_rows, "api": api_rows,
             "viewer": viewer_rows}
 
 

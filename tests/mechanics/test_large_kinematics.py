@@ -267,3 +267,15 @@ def test_large_kinematics_is_refused_with_the_implicit_method():
         SpecimenSpec.model_validate({"solver": {"kinematics": "finite"}})
     assert SpecimenSpec.model_validate(
         {"solver": {"kinematics": "small", "method": "implicit"}}).solver.method == "implicit"
+
+
+@pytest.mark.slow
+def test_large_kinematics_is_bitwise_identical_on_one_and_two_threads():
+    from .test_solver_properties import _run_with_threads
+
+    spec = small_spec(aggregates=True, loading={"deliver": "peak", "n_frames": 4},
+                      plates={"restraint": "friction"}, solver={"kinematics": "large"})
+    one, two = _run_with_threads(spec, 1), _run_with_threads(spec, 2)
+    assert (one["threads"], two["threads"]) == (1, 2)
+    assert one["peak"] > 0
+    assert one["digest"] == two["digest"]
