@@ -40,46 +40,53 @@ def kernel_rows(repeats: int) -> list[Row]:
     # elastic range: all calls together move the plate by a tenth of the cracking strain
     plate_step = 0.1 * 3.48 / 21876.0 * mesh.height / (steps * calls)
     state = SolverState.zeros(network)
+
+    def call(kinematics):
+        return relax(network, state, timestep, max_steps=steps, ramp_steps=steps,
+                     plate_step=plate_step, tolerance=0.0, check_every=steps,
+                     damping=spec.solver.damping, large=kinematics == "large")
+
+    times = {kinematics: [] for kinematics in KINEMATICS}
+    for kinematics in KINEMATICS:
+        call(kinematics)  # compiled or loaded from the cache
+    for _ in range(repeats):   # interleaved: a change of the machine's load hits both
+        for kinematics in KINEMATICS:
+            started = time.perf_counter()
+            done, _, _ = call(kinematics)
+            times[kinematics].append(time.perf_counter() - started)
+            assert done == steps
     out, baseline = [], None
     for kinematics in KINEMATICS:
-        def call():
-            return relax(network, state, timestep, max_steps=steps, ramp_steps=steps,
-                         plate_step=plate_step, tolerance=0.0, check_every=steps,
-                         damping=spec.solver.damping, large=kinematics == "large")
-        call()  # compiled or loaded from the cache
-        times = []
-        for _ in range(repeats):
-            started = time.perf_counter()
-            done, _, _ = call()
-            times.append(time.perf_counter() - started)
-            assert done == steps
-        median = statistics.median(times)
+        median = statistics.median(times[kinematics])
         baseline = baseline or median
         out.append(Row("kinematics", f"kernel, C2 ({mesh.n_cells} cells), {kinematics}",
                        steps * network.n_springs / median / 1e6, "M updates/s",
                        median / baseline,
-                       f"{steps} steps in {median:.3f} s, median of {repeats}; ratio: time "
-                       "vs small, same run"))
+                       f"{steps} steps in {median:.3f} s, median of {repeats} (interleaved); "
+                       "ratio: time vs small, same run"))
     return out
 
 
 def run_rows(repeats: int) -> list[Row]:
+    times = {kinematics: [] for kinematics in KINEMATICS}
+    summaries = {}
+    for _ in range(repeats):   # interleaved, as the kernel rows
+        for kinematics in KINEMATICS:
+            spec = preset("C3").with_values({"loading.deliver": "peak",
+                                             "solver.kinematics": kinematics})
+            started = time.perf_counter()
+            summaries[kinematics] = simulate(spec).summary
+            times[kinematics].append(time.perf_counter() - started)
     out, baseline = [], None
     for kinematics in KINEMATICS:
-        spec = preset("C3").with_values({"loading.deliver": "peak",
-                                         "solver.kinematics": kinematics})
-        times, summary = [], {}
-        for _ in range(repeats):
-            started = time.perf_counter()
-            summary = simulate(spec).summary
-            times.append(time.perf_counter() - started)
-        wall = statistics.median(times)
+        wall = statistics.median(times[kinematics])
         baseline = baseline or wall
+        summary = summaries[kinematics]
         out.append(Row("kinematics", f"C3 to the peak, {kinematics}", wall, "s",
                        wall / baseline,
                        f"peak {summary['peak_stress_mpa']:.3f} MPa at "
                        f"{summary['strain_at_peak']:.6f}; {summary['steps']} spring passes; "
-                       f"median of {repeats}; ratio vs small, same run"))
+                       f"median of {repeats} (interleaved); ratio vs small, same run"))
     return out
 
 

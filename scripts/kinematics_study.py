@@ -5,7 +5,7 @@ the four runs to about ten minutes on the 2-core machine), each run with both ki
 
     .venv/bin/python scripts/kinematics_study.py [--tpb-cell-size 4] [--out docs/figures]
 
-Writes kinematics.md: peak stress and strain at peak, the post-peak stress at 1.5 × the
+Writes kinematics.md (and the numbers in kinematics.json): peak stress and strain at peak, the post-peak stress at 1.5 × the
 strain at peak (compression) or the final force / peak force (bending), the largest cell
 rotation and the largest facet slip / cell size at the end of the run (and their 99th
 percentiles over the cells and the facets' integration points), the linearisation
@@ -16,6 +16,7 @@ differences large − small.
 from __future__ import annotations
 
 import argparse
+import json
 import time
 from pathlib import Path
 
@@ -112,7 +113,7 @@ def table(rows: dict[str, dict[str, dict]]) -> str:
             lines.append(
                 f"| {name} | {kinematics} | {r['n_cells']} | {r['peak']:.3f} | "
                 f"{r['strain_at_peak']:.5f} | {fmt(r['post_peak'], '.3f')} ({post_label}) | "
-                f"{r['final_strain']:.5f} | {r['rotation']:.3f} ({r['rotation_p99']:.1e}) | "
+                f"{r['final_strain']:.5f} | {r['rotation']:.3g} ({r['rotation_p99']:.1e}) | "
                 f"{r['slip']:.3f} ({r['slip_p99']:.1e}) | {error} | "
                 f"{r['energy_error']:.1e} | {r['wall']:.1f} |")
         s, g = pair["small"], pair["large"]
@@ -148,6 +149,10 @@ def main() -> None:
     print(text)
     arguments.out.mkdir(parents=True, exist_ok=True)
     (arguments.out / "kinematics.md").write_text(text + "\n")
+    numbers = {name: {kinematics: {key: value for key, value in r.items()
+                                   if key not in ("spec", "network", "final")}
+                      for kinematics, r in pair.items()} for name, pair in rows.items()}
+    (arguments.out / "kinematics.json").write_text(json.dumps(numbers, indent=1) + "\n")
 
 
 if __name__ == "__main__":

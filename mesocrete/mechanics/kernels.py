@@ -61,27 +61,42 @@ def point_load(fn, fs, nx, ny, lever_a, lever_b, p):
         -(lever_b[p, 0] * fy - lever_b[p, 1] * fx)
 
 
+#: Below this half-angle (rad) sin and cos are Taylor polynomials (to x⁷ and x⁸: the next
+#: terms are below 1e-17 relative), several times cheaper than the library's functions.
+TAYLOR_HALF_ANGLE = 0.03125
+
+
 @njit(cache=True, inline="always")
 def rotation_of(angle):
-    """(sin θ, cos θ − 1) of a body's rotation, the second as −2 sin²(θ/2): accurate to
-    rounding however small θ is."""
-    half = np.sin(0.5 * angle)
-    return np.sin(angle), -2.0 * half * half
+    """(sin θ, cos θ − 1, sin θ/2, cos θ/2) of a body's rotation θ, from the half angle:
+    cos θ − 1 = −2 sin²(θ/2) stays accurate to rounding however small θ is."""
+    x = 0.5 * angle
+    if abs(x) <= TAYLOR_HALF_ANGLE:
+        x2 = x * x
+        half_sin = x * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0)
+                                                   * (1.0 - x2 * (1.0 / 42.0))))
+        half_cos = 1.0 - x2 * 0.5 * (1.0 - x2 * (1.0 / 12.0) * (
+            1.0 - x2 * (1.0 / 30.0) * (1.0 - x2 * (1.0 / 56.0))))
+    else:
+        half_sin = np.sin(x)
+        half_cos = np.cos(x)
+    return 2.0 * half_sin * half_cos, -2.0 * half_sin * half_sin, half_sin, half_cos
 
 
 @njit(cache=True, inline="always")
 def turned(x, y, rotation):
     """R(θ)·(x, y) − (x, y), with rotation = rotation_of(θ)."""
-    sine, cos_minus_one = rotation
+    sine = rotation[0]
+    cos_minus_one = rotation[1]
     return cos_minus_one * x - sine * y, sine * x + cos_minus_one * y
 
 
 @njit(cache=True, inline="always")
-def current_normal(normal, e, angle_a, angle_b):
-    """The edge's normal turned by the mean rotation of its two bodies (large kinematics)."""
-    angle = 0.5 * (angle_a + angle_b)
-    c = np.cos(angle)
-    s = np.sin(angle)
+def current_normal(normal, e, rotation_a, rotation_b):
+    """The edge's normal turned by the mean rotation (θa + θb)/2 of its two bodies, the
+    product of the two half-angle rotations (large kinematics)."""
+    c = rotation_a[3] * rotation_b[3] - rotation_a[2] * rotation_b[2]
+    s = rotation_a[2] * rotation_b[3] + rotation_a[3] * rotation_b[2]
     return c * normal[e, 0] - s * normal[e, 1], s * normal[e, 0] + c * normal[e, 1]
 
 
@@ -171,12 +186,12 @@ def spring_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks
             continue
         nx = normal[e, 0]
         ny = normal[e, 1]
-        rotation_a = (0.0, 0.0)
-        rotation_b = (0.0, 0.0)
+        rotation_a = (0.0, 0.0, 0.0, 1.0)
+        rotation_b = (0.0, 0.0, 0.0, 1.0)
         if large:
-            nx, ny = current_normal(normal, e, displacement[a, 2], displacement[b, 2])
             rotation_a = rotation_of(displacement[a, 2])
             rotation_b = rotation_of(displacement[b, 2])
+            nx, ny = current_normal(normal, e, rotation_a, rotation_b)
         kind = law[e]
         fx_total = 0.0
         fy_total = 0.0
