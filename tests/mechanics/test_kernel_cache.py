@@ -36,7 +36,7 @@ kernels.spring_forces(
     one(2.0), one(0.36), one(0.18), 0.003, 0.02, np.ones(2, dtype=np.int8), zeros2.copy(),
     zeros2.copy(), zeros2.copy(), zeros2.copy(), np.zeros(2, dtype=np.int8), force_n,
     zeros2.copy(), zeros2.copy(), zeros2.copy(), np.zeros((1, 4)), zeros2.copy(),
-    np.zeros((2, 5)))
+    np.zeros((2, 5)), 0)
 print(json.dumps(force_n.tolist()))
 """
 
