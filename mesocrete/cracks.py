@@ -1,5 +1,6 @@
 """Measures of a crack pattern: which cracked facets join into one crack, how far the
-largest crack reaches, and how much of the specimen's height the cracks pass through.
+largest crack reaches, how much of the specimen's height the cracks pass through, and
+(where aggregates may crack) how many cracked facets lie inside aggregates.
 
 Pure functions of a mesh and one frame's crack width per facet (Frame.crack_width); a
 run's summary (crack_pattern) and the fracture tests judge crack patterns with them.
@@ -13,7 +14,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from .geometry.mesh import Mesh
+from .geometry.mesh import FACET_AGGREGATE, Mesh
 from .mechanics.result import peak_frame
 
 #: An opening that is clearly a crack (mm): a sixth of the paper's w_max = 0.003 mm.
@@ -73,6 +74,25 @@ def first_cracked_frame_before_peak(frames, strain_at_peak: float, peak_stress: 
                 and np.any(frame.crack_width > threshold)):
             return frame
     return None
+
+
+def aggregate_cracks(mesh: Mesh, crack_width: np.ndarray,
+                     threshold: float = CRACK_THRESHOLD_MM) -> dict[str, float]:
+    """Cracked facets (opening > threshold), those inside an aggregate (facet kind
+    'aggregate': a crack through the stone) and their share of all cracked facets."""
+    cracked = crack_width > threshold
+    inside = int(np.count_nonzero(cracked & (mesh.facet_kind == FACET_AGGREGATE)))
+    total = int(np.count_nonzero(cracked))
+    return {"cracked_facets": total, "cracked_aggregate_facets": inside,
+            "aggregate_share": round(inside / total, 4) if total else 0.0}
+
+
+def summary_aggregate_cracks(mesh: Mesh, frames) -> dict[str, dict | None]:
+    """aggregate_cracks of the peak frame and of the last frame, for a run's summary."""
+    last = frames[-1] if frames else None
+    return {name: None if frame is None else
+            {"strain": float(frame.strain), **aggregate_cracks(mesh, frame.crack_width)}
+            for name, frame in (("peak", peak_frame(frames)), ("last_frame", last))}
 
 
 def summary_patterns(mesh: Mesh, frames) -> dict[str, dict | None]:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import time
 
 from . import __version__, analysis
-from .cracks import summary_patterns
+from .cracks import summary_aggregate_cracks, summary_patterns
 from .geometry import build_mesh
 from .mechanics.network import build_network
 from .mechanics.result import SimulationResult
@@ -73,6 +73,13 @@ def simulate(spec: SpecimenSpec, *,
         "version": __version__,
         "spec_hash": spec.spec_hash(),
     }
+    if spec.materials.aggregate_fracture:
+        # integration points inside aggregates past their strength (as n_cracked), and
+        # the cracked facets inside aggregates at the peak and in the last frame
+        summary["n_cracked_aggregate"] = int(curve["n_cracked_aggregate"][-1])
+        summary["n_cracked_aggregate_at_peak"] = (
+            int(curve["n_cracked_aggregate"][peak_index]) if peak_index >= 0 else 0)
+        summary["aggregate_cracks"] = summary_aggregate_cracks(mesh, output.frames)
     return SimulationResult(spec=spec, mesh=mesh, curve=curve, frames=output.frames,
                             summary=summary)
 

@@ -185,6 +185,66 @@ class Materials(_Model):
     density_kg_m3: float = Field(
         2400.0, gt=0, le=30_000,
         description="Density (kg/m³); only relevant without mass scaling.")
+    aggregate_tensile_strength_mpa: float | None = Field(
+        None, gt=0, le=100,
+        description="Tensile strength of the aggregate stone (MPa), for high-strength "
+                    "concrete whose cracks run through aggregates (paper §1, §6): the "
+                    "springs inside an aggregate then soften like mortar springs, with "
+                    "F_tmax = b·t·f_t of this value, the mortar's friction angles and "
+                    "compressive yield. Unset (default): aggregates are elastic and never "
+                    "crack (paper §3.1). Granite and limestone: about 5–15 MPa "
+                    "(docs/HSC.md).")
+    aggregate_cohesion_factor: float | None = Field(
+        None, gt=0, le=20,
+        description="Shear cohesion of an aggregate spring = factor · "
+                    "aggregate_tensile_strength_mpa (-); unset: the mortar's "
+                    "cohesion_factor. Only with aggregate_tensile_strength_mpa.")
+    aggregate_fracture_energy_n_per_m: float | None = Field(
+        None, gt=0, le=10_000,
+        description="Fracture energy G_F of an aggregate spring in tension (N/m = J/m²): "
+                    "it sets the aggregate springs' own crack width at zero tension, "
+                    "w_max = 2·G_F/f_t (G_F in N/mm = N/m × 10⁻³, f_t = "
+                    "aggregate_tensile_strength_mpa), at most 1 mm. Unset: "
+                    "crack_width_max_mm, as mortar. Only with "
+                    "aggregate_tensile_strength_mpa.")
+
+    @property
+    def aggregate_fracture(self) -> bool:
+        """Whether aggregate springs may crack (an aggregate strength is given)."""
+        return self.aggregate_tensile_strength_mpa is not None
+
+    @property
+    def aggregate_crack_width_max_mm(self) -> float:
+        """Crack width at zero tension of an aggregate spring (mm): 2·G_F/f_t, or the
+        mortar's crack_width_max_mm where no aggregate fracture energy is given."""
+        if self.aggregate_fracture_energy_n_per_m is None or not self.aggregate_fracture:
+            return self.crack_width_max_mm
+        return 2.0 * self.aggregate_fracture_energy_n_per_m * 1e-3 \
+            / self.aggregate_tensile_strength_mpa
+
+    @model_validator(mode="after")
+    def _check_aggregate_strength(self) -> "Materials":
+        if not self.aggregate_fracture:
+            for name, why in (("aggregate_fracture_energy_n_per_m",
+                               "it sets the aggregate springs' crack width as "
+                               "w_max = 2·G_F/f_t with the aggregate's own f_t"),
+                              ("aggregate_cohesion_factor",
+                               "the cohesion is this factor times the aggregate's own "
+                               "f_t")):
+                if getattr(self, name) is not None:
+                    raise ValueError(
+                        f"materials.{name} needs materials.aggregate_tensile_strength_mpa: "
+                        f"{why}; without a strength the aggregates are elastic and never "
+                        f"crack. Give the strength or leave {name} out")
+        elif self.aggregate_crack_width_max_mm > 1.0:
+            raise ValueError(
+                f"materials.aggregate_fracture_energy_n_per_m "
+                f"({self.aggregate_fracture_energy_n_per_m:g} N/m) with "
+                f"aggregate_tensile_strength_mpa ({self.aggregate_tensile_strength_mpa:g} "
+                f"MPa) gives a crack width w_max = 2·G_F/f_t of "
+                f"{self.aggregate_crack_width_max_mm:g} mm, above the 1 mm limit of "
+                f"crack_width_max_mm")
+        return self
 
 
 class Plates(_Model):
@@ -314,6 +374,13 @@ class Solver(_Model):
                     "neighbours and the relaxation takes longer (docs/BENCHMARKS.md).")
 
 
+#: Optional fields added after specs were archived: absent from the canonical JSON while
+#: unset (None), so the archived specs' hashes stay valid.
+OMITTED_WHEN_UNSET = ("materials.aggregate_tensile_strength_mpa",
+                      "materials.aggregate_cohesion_factor",
+                      "materials.aggregate_fracture_energy_n_per_m")
+
+
 def hash_canonical(canonical_json: str) -> str:
     """The spec hash of a spec's canonical JSON (SpecimenSpec.spec_hash)."""
     return hashlib.sha256(canonical_json.encode()).hexdigest()
@@ -430,8 +497,17 @@ class SpecimenSpec(_Model):
         return self
 
     def canonical_json(self) -> str:
-        """Sorted keys, no whitespace, the name left out (a label does not change physics)."""
+        """Sorted keys, no whitespace, the name left out (a label does not change physics);
+        the optional fields of OMITTED_WHEN_UNSET left out while unset, so that a spec
+        without them keeps the hash it had before they existed."""
         data = self.model_dump(mode="json", exclude={"name"})
+        for path in OMITTED_WHEN_UNSET:
+            *parents, leaf = path.split(".")
+            node = data
+            for key in parents:
+                node = node[key]
+            if node[leaf] is None:
+                del node[leaf]
         return json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
 
     def spec_hash(self) -> str:

@@ -45,6 +45,7 @@ def trial_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks,
                  force_n, force_s, delta_n, delta_s, edge_force, want_tangent, tangent):
     """Forces at `displacement` (n_bodies, 3) from the committed history (in).
 
+    crack_width_max is per edge (n_edges,), as every strength.
     Out: the trial history, forces and deformations per point, edge_force per edge (as in
     kernels.spring_forces) and, if want_tangent, tangent (n_springs, 4).
     """
@@ -63,7 +64,7 @@ def trial_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks,
             fn, fs, trial_opening[p], trial_plastic_n[p], trial_plastic_s[p], \
                 trial_failed[p] = spring_law(
                     dn, ds, kind, kn[e], ks[e], tensile_force[e], yield_deformation[e],
-                    cohesion[e], tan_friction[e], tan_residual[e], crack_width_max,
+                    cohesion[e], tan_friction[e], tan_residual[e], crack_width_max[e],
                     slip_max, opening[p], plastic_n[p], plastic_s[p], failed[p])
             if want_tangent:
                 scale = abs(dn) + abs(ds) + tensile_force[e] / kn[e] + 1e-9
@@ -76,7 +77,7 @@ def trial_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks,
                         fn1, fs1, _, _, _, _ = spring_law(
                             dn + step_n, ds + step_s, kind, kn[e], ks[e], tensile_force[e],
                             yield_deformation[e], cohesion[e], tan_friction[e],
-                            tan_residual[e], crack_width_max, slip_max, opening[p],
+                            tan_residual[e], crack_width_max[e], slip_max, opening[p],
                             plastic_n[p], plastic_s[p], failed[p])
                         slope_n = (fn1 - fn) / (side * h)
                         slope_s = (fs1 - fs) / (side * h)
@@ -189,7 +190,7 @@ def path_work(law, kn, ks, tensile_force, yield_deformation, cohesion, tan_frict
             offset_before = pn
             fn, fs, o, pn, ps, fl = spring_law(
                 dn, ds, kind, kn[e], ks[e], tensile_force[e], yield_deformation[e],
-                cohesion[e], tan_friction[e], tan_residual[e], crack_width_max, slip_max,
+                cohesion[e], tan_friction[e], tan_residual[e], crack_width_max[e], slip_max,
                 o, pn, ps, fl)
             total += work_increment(dn_old, ds_old, fn_old, fs_old, offset_before, dn, ds,
                                     fn, fs, pn)

@@ -93,7 +93,8 @@ def spring_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks
     Per point p = 2e + j (in/out): history (opening, plastic_n, plastic_s, failed), forces
     (force_n, force_s), last deformation (delta_n, delta_s), accumulated work on the
     spring (spring_work). Per edge (out): edge_force = (fx, fy) on body a (body b gets the
-    opposite), moment on a about its centroid, moment on b about its centroid.
+    opposite), moment on a about its centroid, moment on b about its centroid. Strengths,
+    crack_width_max included, are per edge (n_edges,).
     """
     for e in prange(len(kn)):
         a = body_a[e]
@@ -112,7 +113,7 @@ def spring_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks
             offset_before = plastic_n[p]
             fn, fs, opening[p], plastic_n[p], plastic_s[p], failed[p] = spring_law(
                 dn, ds, kind, kn[e], ks[e], tensile_force[e], yield_deformation[e],
-                cohesion[e], tan_friction[e], tan_residual[e], crack_width_max, slip_max,
+                cohesion[e], tan_friction[e], tan_residual[e], crack_width_max[e], slip_max,
                 opening[p], plastic_n[p], plastic_s[p], failed[p])
             spring_work[p] += work_increment(delta_n[p], delta_s[p], force_n[p], force_s[p],
                                              offset_before, dn, ds, fn, fs, plastic_n[p])

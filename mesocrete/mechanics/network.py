@@ -12,6 +12,9 @@ Stiffness (paper eq. 1) as two half-springs in series, one in each body's materi
     1/ks = [h1(1+ν1)/E1  + h2(1+ν2)/E2 ] / (b·t)
 which is eq. 1 when the two materials are equal. Interface springs (aggregate–mortar and
 aggregate–aggregate) are scaled by the spec's interface stiffness and strength factors.
+Aggregate springs are elastic unless the spec gives the aggregate a tensile strength
+(high-strength concrete): then they soften like mortar springs with the aggregate's own
+strength, cohesion and crack width (Materials.aggregate_crack_width_max_mm).
 A plate contact is the cell's half-spring in series with a plate half-spring of the same
 depth in the plate's modulus.
 """
@@ -58,7 +61,7 @@ class Network:
     cohesion: np.ndarray       # (n_edges,) of one point, N
     tan_friction: np.ndarray   # (n_edges,) tan φ (plate contacts: μ)
     tan_residual: np.ndarray   # (n_edges,) tan φ_res
-    crack_width_max: float     # mm
+    crack_width_max: np.ndarray  # (n_edges,) crack width at zero tension, mm
     slip_max: float            # shear slip that exhausts the cohesion, mm
 
     # --- per integration point (2 per edge) ---
@@ -162,7 +165,19 @@ def build_network(mesh: Mesh, spec: SpecimenSpec) -> Network:
     strength = np.where(interface, m.interface_strength_factor, 1.0)
     f_t = m.mortar.tensile_strength_mpa
     half_area = 0.5 * mesh.facet_length * t  # each integration point carries b/2
-    facet_law = np.where(kind == FACET_AGGREGATE, LAW_ELASTIC, LAW_SOFTENING).astype(np.int8)
+    inside = kind == FACET_AGGREGATE
+    facet_f_t = f_t * strength
+    facet_cohesion = m.cohesion_factor * f_t * strength   # (this order: bitwise as before)
+    facet_w_max = np.full(mesh.n_facets, m.crack_width_max_mm)
+    if m.aggregate_fracture:
+        facet_law = np.full(mesh.n_facets, LAW_SOFTENING, np.int8)
+        facet_f_t[inside] = m.aggregate_tensile_strength_mpa
+        factor = (m.cohesion_factor if m.aggregate_cohesion_factor is None
+                  else m.aggregate_cohesion_factor)
+        facet_cohesion[inside] = factor * m.aggregate_tensile_strength_mpa
+        facet_w_max[inside] = m.aggregate_crack_width_max_mm
+    else:
+        facet_law = np.where(inside, LAW_ELASTIC, LAW_SOFTENING).astype(np.int8)
 
     # ---- plate contacts ---------------------------------------------------------------
     plate_of_edge = plate_edges(setup, mesh)
@@ -190,9 +205,11 @@ def build_network(mesh: Mesh, spec: SpecimenSpec) -> Network:
     ks = 0.5 * np.concatenate([ks_f, ks_c])
     law = np.concatenate([facet_law, contact_law])
     zeros_c = np.zeros(n_contacts)
-    tensile_force = np.concatenate([f_t * strength * half_area, zeros_c])
+    tensile_force = np.concatenate([facet_f_t * half_area, zeros_c])
     yield_deformation = np.concatenate([m.compressive_strain_factor * (h1 + h2), zeros_c])
-    cohesion = np.concatenate([m.cohesion_factor * f_t * strength * half_area, zeros_c])
+    cohesion = np.concatenate([facet_cohesion * half_area, zeros_c])
+    # plate contacts never soften: any value
+    crack_width_max = np.concatenate([facet_w_max, np.full(n_contacts, m.crack_width_max_mm)])
     tan_friction = np.concatenate([np.full(n_facets, tan_deg(m.friction_angle_deg)),
                                    contact_mu])
     tan_residual = np.concatenate([np.full(n_facets, tan_deg(m.residual_friction_angle_deg)),
@@ -234,7 +251,7 @@ def build_network(mesh: Mesh, spec: SpecimenSpec) -> Network:
         real_mass=real_mass, free=free, body_a=body_a, body_b=body_b, normal=normal,
         kn=kn, ks=ks, law=law, tensile_force=tensile_force,
         yield_deformation=yield_deformation, cohesion=cohesion, tan_friction=tan_friction,
-        tan_residual=tan_residual, crack_width_max=m.crack_width_max_mm,
+        tan_residual=tan_residual, crack_width_max=crack_width_max,
         slip_max=m.shear_slip_max_mm, point=point,
         lever_a=lever_a, lever_b=lever_b, body_edge_offsets=offsets,
         body_edge_index=index, body_edge_is_b=is_b,

@@ -31,6 +31,8 @@ CURVE_COLUMNS = {
     "kinetic_energy": "N·mm",
     "damping_energy": "N·mm",      # removed by the numerical (local) damping
     "n_cracked": "-",              # integration points past their tensile or shear strength
+    "n_cracked_aggregate": "-",    # of them inside aggregates (only where aggregates may
+                                   #   crack: materials.aggregate_tensile_strength_mpa)
     "iterations": "-",             # relaxation steps spent in this increment
 }
 
@@ -45,10 +47,16 @@ _TEST_COLUMNS = {
 }
 
 
-def curve_columns(test: str) -> list[str]:
+#: Columns only runs whose aggregates may crack have.
+AGGREGATE_FRACTURE_COLUMNS = ("n_cracked_aggregate",)
+
+
+def curve_columns(test: str, aggregate_fracture: bool = False) -> list[str]:
     """The curve columns a run of `test` has, in CURVE_COLUMNS order."""
     optional = {name for columns in _TEST_COLUMNS.values() for name in columns}
-    own = set(_TEST_COLUMNS[test])
+    optional |= set(AGGREGATE_FRACTURE_COLUMNS)
+    own = set(_TEST_COLUMNS[test]) | (set(AGGREGATE_FRACTURE_COLUMNS) if aggregate_fracture
+                                      else set())
     return [name for name in CURVE_COLUMNS if name not in optional or name in own]
 
 

@@ -22,7 +22,7 @@ from typing import Callable
 import numba
 import numpy as np
 
-from ..geometry.mesh import SIDE_LEFT, SIDE_RIGHT, Mesh
+from ..geometry.mesh import FACET_AGGREGATE, SIDE_LEFT, SIDE_RIGHT, Mesh
 from ..spec import SpecimenSpec
 from .explicit import ExplicitMethod, solver_threads
 from .implicit import ImplicitMethod
@@ -178,6 +178,9 @@ def _solve(mesh, network, spec, on_progress) -> SolveOutput:
     height, area = setup.strain_length, measure.stress_area
     left, right = _lateral_cells(mesh)
     n_softening_springs = 2 * int((network.law == LAW_SOFTENING).sum())
+    # the integration points inside aggregates, counted where they may crack
+    aggregate_fracture = spec.materials.aggregate_fracture
+    aggregate_points = np.flatnonzero(network.per_spring(mesh.facet_kind == FACET_AGGREGATE))
 
     increment = loading.strain_increment
     rows: list[dict] = []
@@ -237,6 +240,9 @@ def _solve(mesh, network, spec, on_progress) -> SolveOutput:
                      "volumetric_strain": lateral - strain, **measure.extra(state),
                      **state.energies(), "n_cracked": cracked,
                      "iterations": outcome.iterations})
+        if aggregate_fracture:
+            rows[-1]["n_cracked_aggregate"] = int(
+                np.count_nonzero(state.failed[aggregate_points]))
 
         is_peak = stress > stop.peak_stress
         done = stop.add(strain, stress)
@@ -286,9 +292,10 @@ def _solve(mesh, network, spec, on_progress) -> SolveOutput:
         previous_stress = stress
 
     loop_time = time.perf_counter() - started
+    integers = ("n_cracked", "n_cracked_aggregate", "iterations")
     curve = {name: np.array([r[name] for r in rows],
-                            dtype=np.int64 if name in ("n_cracked", "iterations") else np.float64)
-             for name in curve_columns(setup.test)}
+                            dtype=np.int64 if name in integers else np.float64)
+             for name in curve_columns(setup.test, aggregate_fracture)}
     if counters.unconverged:
         warnings.append(f"{counters.unconverged} of {len(rows)} increments reached "
                         "max_iterations before the out-of-balance criterion")
