@@ -1,8 +1,10 @@
-"""Presets: the paper's specimens C1–C5 (paper Table 2, uniaxial compression) and the lab's
-other standard tests on the same concrete (docs/LAB_TESTS.md).
+"""Presets: the paper's specimens C1–C5 (paper Table 2, uniaxial compression), the lab's
+other standard tests on the same concrete (docs/LAB_TESTS.md), and other concretes
+(`HSC`, high-strength concrete whose aggregates crack, docs/HSC.md).
 
-All share f_t = 3.48 MPa, E = 21876 MPa, ν = 0.18 (the SpecimenSpec defaults): the lab
-tests are the same mix, so their results can be read against each other.
+The paper's specimens and the lab tests share f_t = 3.48 MPa, E = 21876 MPa, ν = 0.18 (the
+SpecimenSpec defaults): the lab tests are the same mix, so their results can be read
+against each other.
 """
 
 from __future__ import annotations
@@ -57,16 +59,41 @@ LAB_PRESETS: dict[str, tuple[str, dict[str, Any]]] = {
 }
 
 
+#: High-strength concrete (docs/HSC.md: the values, their sources, and which are assumed).
+#: Mortar: f_t 6 MPa, E 35 GPa, ν 0.2 (assumed: the matrix of a C80–C100 concrete, whose
+#: own f_ctm is about 4.8–5.2 MPa by fib Model Code 2010); aggregate: crushed granite or
+#: limestone, E 60 GPa, ν 0.2, tensile strength 6 MPa (the low end of the 5–15 MPa of such
+#: stone), so that cracks cross aggregates rather than only run round them.
+#: The crack width stays the paper's 0.003 mm for both (no aggregate fracture energy): the
+#: lattice's w_max is a calibrated constant, not a measured one. Interfaces 0.8 × mortar.
+HSC_MATERIALS: dict[str, Any] = {
+    "mortar": {"tensile_strength_mpa": 6.0, "elastic_modulus_mpa": 35000.0,
+               "poisson_ratio": 0.2},
+    "aggregate_elastic_modulus_mpa": 60000.0,
+    "aggregate_poisson_ratio": 0.2,
+    "aggregate_tensile_strength_mpa": 6.0,
+}
+
+#: Other concretes in uniaxial compression: name -> (description, the spec's sections).
+MATERIAL_PRESETS: dict[str, tuple[str, dict[str, Any]]] = {
+    "HSC": ("high-strength concrete with aggregate fracture (paper §1, §6), uniaxial "
+            "compression, 50 × 100 mm: mortar f_t 6 MPa, E 35 GPa; aggregate f_t 6 MPa, "
+            "E 60 GPa",
+            {"geometry": {"width_mm": 50.0, "height_mm": 100.0, "cell_size_mm": 2.5},
+             "materials": HSC_MATERIALS}),
+}
+
+
 def preset_names() -> list[str]:
-    """Every preset: the paper's specimens, then the lab tests."""
-    return list(PAPER_SPECIMENS) + list(LAB_PRESETS)
+    """Every preset: the paper's specimens, the lab tests, then the other concretes."""
+    return list(PAPER_SPECIMENS) + list(LAB_PRESETS) + list(MATERIAL_PRESETS)
 
 
 def preset_description(name: str) -> str:
     key = name.upper()
     if key in PAPER_SPECIMENS:
         return f"uniaxial compression, {PAPER_SPECIMENS[key][2]}"
-    return LAB_PRESETS[key][0]
+    return {**LAB_PRESETS, **MATERIAL_PRESETS}[key][0]
 
 
 def preset(name: str, **geometry_overrides) -> SpecimenSpec:
@@ -76,8 +103,8 @@ def preset(name: str, **geometry_overrides) -> SpecimenSpec:
         width, height, _ = PAPER_SPECIMENS[key]
         geometry = Geometry(**{"width_mm": width, "height_mm": height, **geometry_overrides})
         return SpecimenSpec(name=key, geometry=geometry)
-    if key in LAB_PRESETS:
-        sections = LAB_PRESETS[key][1]
+    if key in LAB_PRESETS or key in MATERIAL_PRESETS:
+        sections = {**LAB_PRESETS, **MATERIAL_PRESETS}[key][1]
         data = {**sections, "geometry": {**sections["geometry"], **geometry_overrides}}
         return SpecimenSpec.model_validate({"name": key, **data})
     raise KeyError(f"unknown preset {name!r}; choose one of {', '.join(preset_names())}")

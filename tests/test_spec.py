@@ -179,3 +179,48 @@ def test_presets_of_every_test():
     tpb = preset("TPB").geometry
     assert (tpb.height_mm, tpb.span_mm, tpb.notch_depth_mm) == (100, 300, 50)
     assert preset("BR").geometry.width_mm == 100 and preset("BX05").loading.stress_ratio == 0.5
+
+
+def test_aggregate_strength_is_optional_and_leaves_the_hash_alone_when_unset():
+    default = SpecimenSpec()
+    assert default.materials.aggregate_fracture is False
+    assert "aggregate_tensile_strength_mpa" not in default.canonical_json()
+    unset = build(materials={"aggregate_tensile_strength_mpa": None,
+                             "aggregate_cohesion_factor": None,
+                             "aggregate_fracture_energy_n_per_m": None})
+    assert unset.spec_hash() == default.spec_hash()
+    strong = build(materials={"aggregate_tensile_strength_mpa": 8.0})
+    assert strong.spec_hash() != default.spec_hash()
+    assert SpecimenSpec.model_validate_json(strong.canonical_json()) == strong
+    # without a fracture energy the aggregate keeps the mortar's crack width
+    assert strong.materials.aggregate_crack_width_max_mm == strong.materials.crack_width_max_mm
+    energy = build(materials={"aggregate_tensile_strength_mpa": 8.0,
+                              "aggregate_fracture_energy_n_per_m": 100.0})
+    assert energy.materials.aggregate_crack_width_max_mm == pytest.approx(2 * 0.1 / 8.0)
+
+
+@pytest.mark.parametrize("field", ["aggregate_fracture_energy_n_per_m",
+                                   "aggregate_cohesion_factor"])
+def test_aggregate_constants_need_the_aggregate_strength(field):
+    text = error_text(materials={field: 2.0})
+    assert f"materials.{field} needs materials.aggregate_tensile_strength_mpa" in text
+    assert "without a strength the aggregates are elastic and never crack" in text
+
+
+def test_aggregate_crack_width_from_the_fracture_energy_is_bounded():
+    text = error_text(materials={"aggregate_tensile_strength_mpa": 1.0,
+                                 "aggregate_fracture_energy_n_per_m": 1000.0})
+    assert "gives a crack width w_max = 2·G_F/f_t of 2 mm, above the 1 mm limit" in text
+    assert "greater than 0" in error_text(materials={"aggregate_tensile_strength_mpa": 0})
+
+
+def test_the_hsc_preset():
+    from mesocrete.presets import preset_names
+    hsc = preset("HSC")
+    assert "HSC" in preset_names() and hsc.loading.test == "compression"
+    m = hsc.materials
+    assert m.aggregate_fracture
+    # cracks can cross aggregates: the stone is no stronger than the mortar
+    assert m.aggregate_tensile_strength_mpa <= m.mortar.tensile_strength_mpa
+    assert m.aggregate_elastic_modulus_mpa > m.mortar.elastic_modulus_mpa
+    assert m.interface_strength_factor == 0.8

@@ -369,7 +369,7 @@ def test_presets_and_health(service):
     client = service.client
     presets = client.get("/api/presets").json()
     assert [p["name"] for p in presets["data"]] == ["C1", "C2", "C3", "C4", "C5",
-                                                   "DT", "BR", "TPB", "BX", "BX05"]
+                                                   "DT", "BR", "TPB", "BX", "BX05", "HSC"]
     c3 = client.get("/api/presets/c3").json()
     assert (c3["width_mm"], c3["height_mm"]) == (25, 50)
     assert SpecimenSpec.model_validate(c3["spec"]).geometry.height_mm == 50

@@ -19,7 +19,7 @@ def _public(name: str) -> PresetPublic:
 @router.get("", response_model=PresetsPublic)
 def list_presets() -> PresetsPublic:
     """The paper's specimens C1–C5 (Table 2, uniaxial compression) and the lab tests (DT,
-    BR, TPB, BX, BX05), each with its test, its full SpecimenSpec and, where the paper
+    BR, TPB, BX, BX05) and other concretes (HSC: high-strength, aggregates that crack), each with its test, its full SpecimenSpec and, where the paper
     reports them (§5.1), its results."""
     data = [_public(name) for name in preset_names()]
     return PresetsPublic(data=data, count=len(data))
