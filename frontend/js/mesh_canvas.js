@@ -1,7 +1,8 @@
 // The mesh on a <canvas>: cells filled by phase (mortar; each aggregate its own colour),
 // the test's plates, supports or strips (mesh.plates, coloured by role), the splitting
 // disc's outline and the bending beam's notch, cracks on the facets coloured and sized by
-// their opening, and the deformed shape (rigid-body motion of each cell, magnified). Zoom
+// their opening (cracks through an aggregate, facets of kind "aggregate", in their own
+// colour, sized the same way), and the deformed shape (rigid-body motion of each cell, magnified). Zoom
 // (wheel, +/−) and pan (drag, arrow keys).
 //
 // Speed: cells are batched into one Path2D per colour and cracks into one path per crack
@@ -19,6 +20,8 @@ export const AGGREGATE_COLORS = ["#8d9db6", "#a3866b", "#7f9f80", "#b39b8a", "#6
                                  "#9c8fb3", "#b0a070", "#7a8a6a", "#a07e86", "#869bae"];
 export const CRACK_COLORS = ["#ffd400", "#ff9500", "#ff4a00", "#d0001a", "#82002f", "#2a0021"];
 export const CRACK_WIDTHS_PX = [1, 1.5, 2, 2.6, 3.2, 4];
+// Cracks through an aggregate (high-strength concrete: materials.aggregate_tensile_strength_mpa).
+export const AGGREGATE_CRACK_COLOR = "#0a64d6";
 const OUTLINE_COLOR = "rgba(70, 64, 55, 0.55)";
 const NOTCH_COLOR = "#ffffff";
 const OUTLINE_STROKE = "#4a4237";
@@ -72,6 +75,9 @@ export class MeshCanvas {
     const facets = mesh.facets;
     this.facetCells = Int32Array.from(facets.cells);
     this.nFacets = this.facetCells.length / 2;
+    // 1 for a facet inside one aggregate (kind codes into kind_names, as the API sends them)
+    const aggregateKind = (facets.kind_names || []).indexOf("aggregate");
+    this.facetInAggregate = Uint8Array.from(facets.kind || [], (k) => (k === aggregateKind ? 1 : 0));
     this.facetPoints = new Float64Array(4 * this.nFacets);
     if (facets.vertex_indices) {
       const vi = facets.vertex_indices;
@@ -307,9 +313,11 @@ export class MeshCanvas {
     const step = n > 1 ? Math.log(bounds[1]) - low : 1;
     const threshold = this.threshold;
     const paths = Array.from({ length: n }, () => new Path2D());
+    const aggregatePaths = Array.from({ length: n }, () => new Path2D());
+    const inAggregate = this.facetInAggregate;
     const deformed = this.deformed();
     const d = this.displacement, m = this.magnification, cen = this.centroid, fc = this.facetCells, fp = this.facetPoints;
-    let drawn = 0;
+    let drawn = 0, drawnInAggregates = 0;
     for (let f = 0; f < this.nFacets; f++) {
       const w = crack[f];
       if (!(w > 0) || w < threshold) continue;
@@ -328,20 +336,27 @@ export class MeshCanvas {
         }
         x1 += ax / 2; y1 += ay / 2; x2 += bx / 2; y2 += by / 2;
       }
-      const path = paths[k];
+      const through = inAggregate[f] === 1;
+      const path = through ? aggregatePaths[k] : paths[k];
       path.moveTo(s * x1 + ox, oy - s * y1);
       path.lineTo(s * x2 + ox, oy - s * y2);
       drawn++;
+      if (through) drawnInAggregates++;
     }
     context.save();
     context.setTransform(1, 0, 0, 1, 0, 0);
     context.lineCap = "round";
     for (let k = 0; k < n; k++) {
-      context.strokeStyle = CRACK_COLORS[k];
       context.lineWidth = CRACK_WIDTHS_PX[k] * (this.ratio || 1);
+      context.strokeStyle = CRACK_COLORS[k];
       context.stroke(paths[k]);
+      if (drawnInAggregates) {
+        context.strokeStyle = AGGREGATE_CRACK_COLOR;
+        context.stroke(aggregatePaths[k]);
+      }
     }
     context.restore();
+    this.drawnAggregateCracks = drawnInAggregates;
     return drawn;
   }
 
@@ -375,6 +390,7 @@ export class MeshCanvas {
     this.lastDrawMs = performance.now() - started;
     this.canvas.dataset.drawMs = this.lastDrawMs.toFixed(1);
     this.canvas.dataset.cracks = String(this.drawnCracks);
+    this.canvas.dataset.aggregateCracks = String(this.drawnAggregateCracks || 0);
     return this.lastDrawMs;
   }
 }

@@ -9,7 +9,7 @@ import { renderColorbar } from "./colorbar.js";
 import { loadPlotly, moveMarker, onCurveClick, plotRunCurve, purgePlot } from "./curve_plot.js";
 import { date, duration, el, errorText, fixed, number, size, tagNodes } from "./format.js";
 import { curveViews, PLATE_ROLES, TEST_SUMMARY_ROWS, testLabel, testOf } from "./lab_tests.js";
-import { AGGREGATE_COLORS, MeshCanvas, MORTAR_COLOR } from "./mesh_canvas.js";
+import { AGGREGATE_COLORS, AGGREGATE_CRACK_COLOR, MeshCanvas, MORTAR_COLOR } from "./mesh_canvas.js";
 import { paperPoint } from "./paper.js";
 
 const POLL_MS = 1000;
@@ -24,6 +24,7 @@ const SUMMARY_ROWS = [
   ["initial_modulus_mpa", "Initial modulus E", "MPa"], ["poisson_ratio", "Poisson's ratio ν (macroscopic)", "−"],
   ["final_strain", "Final strain", "−"], ["final_stress_mpa", "Final stress", "MPa"],
   ["n_cells", "Cells", ""], ["n_facets", "Facets", ""], ["n_springs", "Springs", ""], ["n_aggregates", "Aggregates", ""],
+  ["n_cracked_aggregate", "Cracked springs inside aggregates (end)", ""],
   ["aggregate_area_fraction", "Aggregate area fraction (achieved)", "−"],
   ["target_aggregate_area_fraction", "Aggregate area fraction (target)", "−"],
   ["method", "Solution method", ""],
@@ -113,6 +114,12 @@ function renderStatus(box, run, refresh) {
   box.replaceChildren(...parts);
 }
 
+// Whether the run's aggregates may crack (an aggregate strength in its spec).
+function aggregatesCrack(spec) {
+  const m = (spec || {}).materials || {};
+  return m.aggregate_tensile_strength_mpa !== undefined && m.aggregate_tensile_strength_mpa !== null;
+}
+
 function specSection(run) {
   return el("details", { class: "spec-details" }, el("summary", { text: "Specimen spec (JSON)" }),
     el("pre", { id: "run-spec", text: JSON.stringify(run.spec, null, 2) }));
@@ -135,6 +142,13 @@ function summarySection(run) {
     if (!p) continue;
     const text = `${p.clusters.toLocaleString()} separate cracks; the longest spans ${Math.round(100 * p.largest_extent)} % of the specimen; cracks in ${Math.round(100 * p.height_coverage)} % of the height`;
     rows.push(el("tr", { "data-key": `crack_pattern.${key}` }, el("th", { scope: "row", text: `${label} (ε ${number(p.strain, 4)})` }), el("td", { text }), el("td", { class: "unit", text: "" })));
+  }
+  // Where aggregates may crack: the cracked facets inside aggregates (mesocrete/cracks.py).
+  for (const [key, label] of [["peak", "Cracks through aggregates at the peak"], ["last_frame", "Cracks through aggregates, last frame"]]) {
+    const a = (s.aggregate_cracks || {})[key];
+    if (!a) continue;
+    const text = `${a.cracked_aggregate_facets.toLocaleString()} of ${a.cracked_facets.toLocaleString()} cracked facets (${Math.round(100 * a.aggregate_share)} %)`;
+    rows.push(el("tr", { "data-key": `aggregate_cracks.${key}` }, el("th", { scope: "row", text: `${label} (ε ${number(a.strain, 4)})` }), el("td", { text }), el("td", { class: "unit", text: "" })));
   }
   const warnings = (s.warnings || []).map((w) => el("li", { text: w }));
   return el("section", { class: "summary", "aria-labelledby": "summary-title" },
@@ -195,6 +209,8 @@ class RunViewer {
     const legend = el("ul", { class: "legend", "aria-label": "Phases" },
       el("li", {}, el("span", { class: "swatch", style: `background:${MORTAR_COLOR}` }), "mortar"),
       mesh.n_aggregates > 0 ? el("li", {}, el("span", { class: "swatch multi", style: `background:linear-gradient(90deg,${AGGREGATE_COLORS.slice(0, 5).join(",")})` }), `aggregates (${mesh.n_aggregates}, one colour each)`) : null,
+      mesh.n_aggregates > 0 && aggregatesCrack(run.spec) ? el("li", { "data-part": "aggregate-cracks" },
+        el("span", { class: "swatch", style: `background:${AGGREGATE_CRACK_COLOR}` }), "cracks through aggregates") : null,
       (mesh.plates || []).map((p) => el("li", { "data-plate": p.name, "data-role": p.role },
         el("span", { class: "swatch", style: `background:${(PLATE_ROLES[p.role] || PLATE_ROLES.fixed).color}` }),
         `${p.name} (${(PLATE_ROLES[p.role] || { text: p.role }).text})`)),
