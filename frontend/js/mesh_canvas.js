@@ -21,7 +21,7 @@ export const AGGREGATE_COLORS = ["#8d9db6", "#a3866b", "#7f9f80", "#b39b8a", "#6
 export const CRACK_COLORS = ["#ffd400", "#ff9500", "#ff4a00", "#d0001a", "#82002f", "#2a0021"];
 export const CRACK_WIDTHS_PX = [1, 1.5, 2, 2.6, 3.2, 4];
 // Cracks through an aggregate (high-strength concrete: materials.aggregate_tensile_strength_mpa).
-export const AGGREGATE_CRACK_COLOR = "#0a64d6";
+export const AGGREGATE_CRACK_COLOR = "#00c8e0";  // cyan: apart from the warm crack classes, the muted aggregates and the plates
 const OUTLINE_COLOR = "rgba(70, 64, 55, 0.55)";
 const NOTCH_COLOR = "#ffffff";
 const OUTLINE_STROKE = "#4a4237";

@@ -33,7 +33,7 @@ force_n = np.zeros(2)
 kernels.spring_forces(
     displacement, one(0), one(1), np.zeros((2, 2)), np.zeros((2, 2)), np.array([[1.0, 0.0]]),
     one(1000.0), one(800.0), np.array([LAW_SOFTENING], dtype=np.int8), one(1.0), one(0.002),
-    one(2.0), one(0.36), one(0.18), 0.003, 0.02, np.ones(2, dtype=np.int8), zeros2.copy(),
+    one(2.0), one(0.36), one(0.18), one(0.003), 0.02, np.ones(2, dtype=np.int8), zeros2.copy(),
     zeros2.copy(), zeros2.copy(), np.zeros(2, dtype=np.int8), force_n, zeros2.copy(),
     zeros2.copy(), zeros2.copy(), np.zeros((1, 4)), zeros2.copy())
 print(json.dumps(force_n.tolist()))
