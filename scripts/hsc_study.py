@@ -5,7 +5,7 @@ tensile strength × 0.5, × 1 and × 2, with the mortar's × 0.75 and × 1.25, a
 aggregates (no aggregate strength, as the paper's normal concrete), each through the
 softening branch; reports peak stress, strain at peak, initial modulus and the share of
 the cracked facets that lie inside aggregates (mesocrete.cracks.aggregate_cracks) at the
-peak and in the last frame, and writes the table to docs/figures/hsc-study.md.
+peak and in the last frame, and writes the table to docs/figures/hsc-study.md (the numbers beside it, .json).
 
     .venv/bin/python scripts/hsc_study.py [--out docs/figures/hsc-study.md] [--deliver full]
 """
@@ -13,6 +13,8 @@ peak and in the last frame, and writes the table to docs/figures/hsc-study.md.
 from __future__ import annotations
 
 import argparse
+import json
+import math
 import time
 from pathlib import Path
 
@@ -25,17 +27,22 @@ from mesocrete.simulation import simulate
 MORTAR = "materials.mortar.tensile_strength_mpa"
 AGGREGATE = "materials.aggregate_tensile_strength_mpa"
 
+PRESET = "HSC preset (aggregate f_t × 1)"
+AGGREGATE_LOW, AGGREGATE_HIGH = "aggregate f_t × 0.5", "aggregate f_t × 2"
+MORTAR_LOW, MORTAR_HIGH = "mortar f_t × 0.75", "mortar f_t × 1.25"
+
+
 def variants(base) -> list[tuple[str, dict]]:
     """(label, changes to the HSC preset); the factors apply to the preset's own values."""
     ft_m = base.materials.mortar.tensile_strength_mpa
     ft_a = base.materials.aggregate_tensile_strength_mpa
     return [
         ("elastic aggregates (paper's rule)", {AGGREGATE: None}),
-        ("aggregate f_t × 0.5", {AGGREGATE: 0.5 * ft_a}),
-        ("HSC preset (aggregate f_t × 1)", {}),
-        ("aggregate f_t × 2", {AGGREGATE: 2.0 * ft_a}),
-        ("mortar f_t × 0.75", {MORTAR: 0.75 * ft_m}),
-        ("mortar f_t × 1.25", {MORTAR: 1.25 * ft_m}),
+        (AGGREGATE_LOW, {AGGREGATE: 0.5 * ft_a}),
+        (PRESET, {}),
+        (AGGREGATE_HIGH, {AGGREGATE: 2.0 * ft_a}),
+        (MORTAR_LOW, {MORTAR: 0.75 * ft_m}),
+        (MORTAR_HIGH, {MORTAR: 1.25 * ft_m}),
     ]
 
 
@@ -72,8 +79,16 @@ def run(deliver: str) -> tuple[list[dict], dict]:
     return rows, facts
 
 
+def slope(rows: list[dict], low: str, high: str, key: str) -> float:
+    """d ln(peak stress) / d ln(input) between two variants."""
+    a = next(r for r in rows if r["label"] == low)
+    b = next(r for r in rows if r["label"] == high)
+    return math.log(b["peak"] / a["peak"]) / math.log(b[key] / a[key])
+
+
 def markdown(rows: list[dict], facts: dict, deliver: str) -> str:
-    reference = rows[0]["peak"]
+    reference = next(r for r in rows if r["label"] == PRESET)["peak"]
+    elastic = rows[0]["peak"]
     lines = [
         "# HSC study: strength against the mortar and aggregate inputs",
         "",
@@ -87,7 +102,7 @@ def markdown(rows: list[dict], facts: dict, deliver: str) -> str:
         "facets do.",
         "",
         "| variant | mortar f_t (MPa) | aggregate f_t (MPa) | peak stress (MPa) | "
-        "vs elastic aggregates | strain at peak | initial E (MPa) | share in aggregates, "
+        "peak / preset's | strain at peak | initial E (MPa) | share in aggregates, "
         "peak | share in aggregates, last frame | last frame: strain, σ/peak | run (s) | "
         "spec hash |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
@@ -96,11 +111,19 @@ def markdown(rows: list[dict], facts: dict, deliver: str) -> str:
         aggregate = "elastic" if r["aggregate_ft"] is None else f"{r['aggregate_ft']:g}"
         lines.append(
             f"| {r['label']} | {r['mortar_ft']:g} | {aggregate} | {r['peak']:.2f} | "
-            f"{r['peak'] / reference - 1:+.1%} | {r['strain']:.5f} | {r['modulus']:.0f} | "
+            f"{r['peak'] / reference:.3f} | {r['strain']:.5f} | {r['modulus']:.0f} | "
             f"{r['share_peak']:.1%} | {r['share_last']:.1%} | "
             f"{r['final_strain']:.4f}, {r['final_ratio']:.2f} | {r['seconds']:.0f} | "
             f"`{r['spec_hash']}` |")
-    lines.append("")
+    lines += [
+        "",
+        f"- Aggregate fracture costs the preset {1 - reference / elastic:.1%} of the "
+        "strength of the same specimen with elastic aggregates.",
+        f"- d ln f_c / d ln f_t: mortar {slope(rows, MORTAR_LOW, MORTAR_HIGH, 'mortar_ft'):.2f}"
+        f" (× 0.75 → × 1.25), aggregate "
+        f"{slope(rows, AGGREGATE_LOW, AGGREGATE_HIGH, 'aggregate_ft'):.2f} (× 0.5 → × 2).",
+        "",
+    ]
     lines.append("Run times are wall-clock on the shared 2-core development machine "
                  "(other jobs running), for orientation only.")
     return "\n".join(lines) + "\n"
@@ -115,6 +138,8 @@ def main() -> None:
     text = markdown(rows, facts, args.deliver)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(text)
+    args.out.with_suffix(".json").write_text(
+        json.dumps({"facts": facts, "rows": rows}, indent=1) + "\n")
     print(text)
     print(f"wrote {args.out}")
 

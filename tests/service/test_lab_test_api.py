@@ -23,7 +23,8 @@ ROOT = Path(__file__).resolve().parents[2]
 
 PRESET_TESTS = {"C1": "compression", "C2": "compression", "C3": "compression",
                 "C4": "compression", "C5": "compression", "DT": "tension",
-                "BR": "splitting", "TPB": "bending", "BX": "biaxial", "BX05": "biaxial"}
+                "BR": "splitting", "TPB": "bending", "BX": "biaxial", "BX05": "biaxial",
+                "HSC": "compression"}
 
 #: One small, valid spec per test (not run: the queue has no worker here).
 SMALL = {
