@@ -208,6 +208,10 @@ def _run(arguments: argparse.Namespace) -> int:
             print(f"cracks {label} (strain {pattern['strain']:.5f}): {pattern['clusters']} "
                   f"separate, the longest spans {pattern['largest_extent']:.0%} of the "
                   f"specimen, in {pattern['height_coverage']:.0%} of its height")
+        inside = (s.get("aggregate_cracks") or {}).get(name)
+        if inside is not None:
+            print(f"  through aggregates: {inside['cracked_aggregate_facets']} of "
+                  f"{inside['cracked_facets']} cracked facets ({inside['aggregate_share']:.0%})")
     for warning in s["warnings"]:
         print(f"warning: {warning}")
     print(f"wrote {', '.join(str(p) for p in paths.values())}")
