@@ -44,19 +44,20 @@ def meshes():
     return spec, mesh, inside
 
 
-def law_path(network, e, path):
-    """(Fn per step) of edge e's first point driven through the normal deformations `path`
-    (shear held at a small slip), history carried as the kernels do."""
-    opening = plastic_n = plastic_s = 0.0
+def law_path(network, e, path, slip=1e-4):
+    """(Fn, Fs, failed, dissipation by mechanism) per step of edge e's first point driven
+    through the normal deformations `path` (shear held at `slip`), history carried as the
+    kernels do."""
+    opening = plastic_n = plastic_s = slip_total = 0.0
     failed = 0
     forces = []
     for dn in path:
-        fn, fs, opening, plastic_n, plastic_s, failed = spring_law(
-            dn, 1e-4, network.law[e], network.kn[e], network.ks[e], network.tensile_force[e],
+        fn, fs, opening, plastic_n, plastic_s, slip_total, failed, *dissipated = spring_law(
+            dn, slip, network.law[e], network.kn[e], network.ks[e], network.tensile_force[e],
             network.yield_deformation[e], network.cohesion[e], network.tan_friction[e],
             network.tan_residual[e], network.crack_width_max[e], network.slip_max, opening,
-            plastic_n, plastic_s, failed)
-        forces.append((fn, fs, failed))
+            plastic_n, plastic_s, slip_total, failed)
+        forces.append((fn, fs, failed, *dissipated))
     return forces
 
 
@@ -122,7 +123,7 @@ def test_unset_aggregates_stay_elastic_bitwise_as_before(meshes):
     # an elastic aggregate spring far beyond any strength: linear, no history
     e = np.flatnonzero(inside)[0]
     dn = 10 * a.crack_width_max[e]
-    assert law_path(a, e, [dn]) == [(a.kn[e] * dn, a.ks[e] * 1e-4, 0)]
+    assert law_path(a, e, [dn]) == [(a.kn[e] * dn, a.ks[e] * 1e-4, 0, 0.0, 0.0, 0.0, 0.0, 0.0)]
 
 
 def test_each_spring_dissipates_half_its_own_strength_times_its_own_crack_width(meshes):
@@ -137,8 +138,8 @@ def test_each_spring_dissipates_half_its_own_strength_times_its_own_crack_width(
     work = np.zeros(points)
     path_work(n.law, n.kn, n.ks, n.tensile_force, n.yield_deformation, n.cohesion,
               n.tan_friction, n.tan_residual, n.crack_width_max, n.slip_max, zeros.copy(),
-              zeros.copy(), zeros.copy(), np.zeros(points, np.int8), zeros, zeros, zeros,
-              zeros, opened, zeros, 20000, work)
+              zeros.copy(), zeros.copy(), zeros.copy(), np.zeros(points, np.int8), zeros,
+              zeros, zeros, zeros, opened, zeros, 20000, work)
     per_edge = work.reshape(-1, 2)[: mesh.n_facets]
     expected = np.array([tension_fracture_energy(n.tensile_force[e], n.kn[e],
                                                  n.crack_width_max[e])
@@ -147,6 +148,12 @@ def test_each_spring_dissipates_half_its_own_strength_times_its_own_crack_width(
     aggregate_edge = np.flatnonzero(inside)[0]
     assert expected[aggregate_edge] == pytest.approx(
         0.5 * n.tensile_force[aggregate_edge] * 2 * AGGREGATE_GF * 1e-3 / AGGREGATE_FT)
+    # the law's own dissipation by mechanism books it all to tension
+    steps = law_path(n, aggregate_edge,
+                     np.linspace(0, 1.5 * n.crack_width_max[aggregate_edge], 300), slip=0.0)
+    tension = sum(step[3] for step in steps)
+    assert tension == pytest.approx(expected[aggregate_edge], rel=1e-9)
+    assert sum(sum(step[4:]) for step in steps) == 0.0
 
 
 def compression_spec(**materials) -> SpecimenSpec:
