@@ -144,7 +144,41 @@ class Mortar(_Model):
     poisson_ratio: float = Field(0.18, ge=0, lt=0.5, description="Poisson's ratio ν (-).")
 
 
+class CoupledLaw(_Model):
+    """Constants of the coupled law (materials.model = "coupled", mechanics/laws.py,
+    docs/SPRING_LAWS.md): one elliptic failure surface, one damage variable."""
+
+    shear_strength_ratio: float = Field(
+        2.0, gt=0, le=20,
+        description="q = F_s/F_t: shear strength at zero normal force over the tensile "
+                    "strength of a spring (-); with the compressive yield it fixes the "
+                    "ellipse. Calibrated once on C2's strength (docs/SPRING_LAWS.md).")
+    fracture_energy_n_per_m: float = Field(
+        50.0, gt=0, le=10_000,
+        description="Mode-I fracture energy of a mortar spring G_t (N/m): sets w_max = "
+                    "2·G_t/f_t (interfaces: their strength × the same w_max). Assumed, "
+                    "tens of N/m as measured on mortars; not fitted to the lab tests. "
+                    "Mode II follows from the surface: G_II/G_I = q²·kn/ks.")
+    friction_angle_deg: float = Field(
+        31.0, ge=0, lt=89,
+        description="Friction angle of the slider that the damaged share of a spring "
+                    "carries (deg): tan 31° = 0.6, the shear-friction coefficient of "
+                    "concrete cracks in design codes (ACI 318: 0.6 to 1.0).")
+
+    def crack_width_for(self, tensile_strength_mpa: float) -> float:
+        """w_max (mm) of linear softening that dissipates G_t: 2·G_t/f_t (G_t in N/mm)."""
+        return 2.0 * self.fracture_energy_n_per_m * 1e-3 / tensile_strength_mpa
+
+
 class Materials(_Model):
+    model: Literal["paper", "coupled"] = Field(
+        "paper",
+        description="Spring laws: 'paper' (the paper's laws, §3.1: tension softening, "
+                    "Mohr–Coulomb shear with slip-softening cohesion, compressive "
+                    "plasticity) or 'coupled' (one elliptic failure surface in normal–shear "
+                    "space with one damage variable and friction on the damaged share; "
+                    "materials.coupled). docs/SPRING_LAWS.md compares them.")
+    coupled: CoupledLaw = CoupledLaw()
     mortar: Mortar = Mortar()
     aggregate_elastic_modulus_mpa: float = Field(
         21876.0, gt=0, le=1e7,
@@ -189,24 +223,26 @@ class Materials(_Model):
         None, gt=0, le=100,
         description="Tensile strength of the aggregate stone (MPa), for high-strength "
                     "concrete whose cracks run through aggregates (paper §1, §6): the "
-                    "springs inside an aggregate then soften like mortar springs, with "
-                    "F_tmax = b·t·f_t of this value, the mortar's friction angles and "
+                    "springs inside an aggregate then crack by the mortar's law (model), "
+                    "with F_tmax = b·t·f_t of this value, the mortar's friction angles and "
                     "compressive yield. Unset (default): aggregates are elastic and never "
                     "crack (paper §3.1). Granite and limestone: about 5–15 MPa "
                     "(docs/HSC.md).")
     aggregate_cohesion_factor: float | None = Field(
         None, gt=0, le=20,
         description="Shear cohesion of an aggregate spring = factor · "
-                    "aggregate_tensile_strength_mpa (-); unset: the mortar's "
-                    "cohesion_factor. Only with aggregate_tensile_strength_mpa.")
+                    "aggregate_tensile_strength_mpa (-) (model 'coupled': its shear "
+                    "strength ratio q); unset: the mortar's (cohesion_factor, or "
+                    "coupled.shear_strength_ratio). Only with "
+                    "aggregate_tensile_strength_mpa.")
     aggregate_fracture_energy_n_per_m: float | None = Field(
         None, gt=0, le=10_000,
         description="Fracture energy G_F of an aggregate spring in tension (N/m = J/m²): "
                     "it sets the aggregate springs' own crack width at zero tension, "
                     "w_max = 2·G_F/f_t (G_F in N/mm = N/m × 10⁻³, f_t = "
-                    "aggregate_tensile_strength_mpa), at most 1 mm. Unset: "
-                    "crack_width_max_mm, as mortar. Only with "
-                    "aggregate_tensile_strength_mpa.")
+                    "aggregate_tensile_strength_mpa), at most 1 mm. Unset: as mortar, "
+                    "crack_width_max_mm (model 'coupled': coupled.fracture_energy_n_per_m "
+                    "at the aggregate's f_t). Only with aggregate_tensile_strength_mpa.")
 
     @property
     def aggregate_fracture(self) -> bool:
@@ -215,9 +251,12 @@ class Materials(_Model):
 
     @property
     def aggregate_crack_width_max_mm(self) -> float:
-        """Crack width at zero tension of an aggregate spring (mm): 2·G_F/f_t, or the
-        mortar's crack_width_max_mm where no aggregate fracture energy is given."""
+        """Crack width at zero tension of an aggregate spring (mm): 2·G_F/f_t; where no
+        aggregate fracture energy is given, the mortar law's own: crack_width_max_mm
+        (paper), or the coupled law's G_t at the aggregate's f_t (coupled)."""
         if self.aggregate_fracture_energy_n_per_m is None or not self.aggregate_fracture:
+            if self.model == "coupled" and self.aggregate_fracture:
+                return self.coupled.crack_width_for(self.aggregate_tensile_strength_mpa)
             return self.crack_width_max_mm
         return 2.0 * self.aggregate_fracture_energy_n_per_m * 1e-3 \
             / self.aggregate_tensile_strength_mpa
@@ -236,7 +275,8 @@ class Materials(_Model):
                         f"materials.{name} needs materials.aggregate_tensile_strength_mpa: "
                         f"{why}; without a strength the aggregates are elastic and never "
                         f"crack. Give the strength or leave {name} out")
-        elif self.aggregate_crack_width_max_mm > 1.0:
+        elif (self.aggregate_fracture_energy_n_per_m is not None
+              and self.aggregate_crack_width_max_mm > 1.0):
             raise ValueError(
                 f"materials.aggregate_fracture_energy_n_per_m "
                 f"({self.aggregate_fracture_energy_n_per_m:g} N/m) with "

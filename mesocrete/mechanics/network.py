@@ -28,7 +28,7 @@ import numpy as np
 from ..geometry.mesh import FACET_AGGREGATE, FACET_INTERFACE, PHASE_AGGREGATE, Mesh
 from ..spec import SpecimenSpec
 from . import kernels
-from .laws import LAW_ELASTIC, LAW_SOFTENING, tan_deg
+from .laws import LAW_COUPLED, LAW_ELASTIC, LAW_SOFTENING, tan_deg
 from .setups import ROLE_DRIVEN, ROLE_SERVO, cmod_cells, plate_edges, setup_of
 
 GAUSS_OFFSET = 0.5 / np.sqrt(3.0)  # integration points at ±b/(2√3) from the midpoint
@@ -166,18 +166,27 @@ def build_network(mesh: Mesh, spec: SpecimenSpec) -> Network:
     f_t = m.mortar.tensile_strength_mpa
     half_area = 0.5 * mesh.facet_length * t  # each integration point carries b/2
     inside = kind == FACET_AGGREGATE
+    coupled = m.model == "coupled"
+    cracking_law = LAW_COUPLED if coupled else LAW_SOFTENING
+    # the coupled law: the cohesion slot holds the shear strength F_s = q·F_t, the
+    # friction that of the damaged share's slider, w_max that of G_t (laws.py)
+    cohesion_factor = m.coupled.shear_strength_ratio if coupled else m.cohesion_factor
+    friction_deg = m.coupled.friction_angle_deg if coupled else m.friction_angle_deg
+    mortar_w_max = (m.coupled.crack_width_for(m.mortar.tensile_strength_mpa) if coupled
+                    else m.crack_width_max_mm)
     facet_f_t = f_t * strength
-    facet_cohesion = m.cohesion_factor * f_t * strength   # (this order: bitwise as before)
-    facet_w_max = np.full(mesh.n_facets, m.crack_width_max_mm)
+    facet_cohesion = cohesion_factor * f_t * strength   # (this order: bitwise as before)
+    facet_w_max = np.full(mesh.n_facets, mortar_w_max)
     if m.aggregate_fracture:
-        facet_law = np.full(mesh.n_facets, LAW_SOFTENING, np.int8)
+        # aggregates crack by the mortar's law with their own strength and crack width
+        facet_law = np.full(mesh.n_facets, cracking_law, np.int8)
         facet_f_t[inside] = m.aggregate_tensile_strength_mpa
-        factor = (m.cohesion_factor if m.aggregate_cohesion_factor is None
+        factor = (cohesion_factor if m.aggregate_cohesion_factor is None
                   else m.aggregate_cohesion_factor)
         facet_cohesion[inside] = factor * m.aggregate_tensile_strength_mpa
         facet_w_max[inside] = m.aggregate_crack_width_max_mm
     else:
-        facet_law = np.where(inside, LAW_ELASTIC, LAW_SOFTENING).astype(np.int8)
+        facet_law = np.where(inside, LAW_ELASTIC, cracking_law).astype(np.int8)
 
     # ---- plate contacts ---------------------------------------------------------------
     plate_of_edge = plate_edges(setup, mesh)
@@ -209,9 +218,8 @@ def build_network(mesh: Mesh, spec: SpecimenSpec) -> Network:
     yield_deformation = np.concatenate([m.compressive_strain_factor * (h1 + h2), zeros_c])
     cohesion = np.concatenate([facet_cohesion * half_area, zeros_c])
     # plate contacts never soften: any value
-    crack_width_max = np.concatenate([facet_w_max, np.full(n_contacts, m.crack_width_max_mm)])
-    tan_friction = np.concatenate([np.full(n_facets, tan_deg(m.friction_angle_deg)),
-                                   contact_mu])
+    crack_width_max = np.concatenate([facet_w_max, np.full(n_contacts, mortar_w_max)])
+    tan_friction = np.concatenate([np.full(n_facets, tan_deg(friction_deg)), contact_mu])
     tan_residual = np.concatenate([np.full(n_facets, tan_deg(m.residual_friction_angle_deg)),
                                    contact_mu])
 

@@ -13,7 +13,7 @@ from mesocrete.cracks import aggregate_cracks
 from mesocrete.geometry import build_mesh
 from mesocrete.geometry.mesh import FACET_AGGREGATE, FACET_MORTAR
 from mesocrete.mechanics.implicit_kernels import path_work
-from mesocrete.mechanics.laws import (LAW_ELASTIC, LAW_SOFTENING, spring_law,
+from mesocrete.mechanics.laws import (LAW_COUPLED, LAW_ELASTIC, LAW_SOFTENING, spring_law,
                                       tension_fracture_energy)
 from mesocrete.mechanics.network import build_network
 from mesocrete.simulation import simulate
@@ -108,6 +108,24 @@ def test_the_strength_and_crack_width_are_the_aggregates_own(meshes):
     for name in PER_EDGE:
         np.testing.assert_array_equal(getattr(network, name)[outside],
                                       getattr(default, name)[outside], err_msg=name)
+
+
+def test_with_the_coupled_law_aggregates_crack_by_it_with_the_same_fracture_energy(meshes):
+    spec, mesh, inside = meshes
+    coupled = spec.with_values({"materials.model": "coupled",
+                                "materials.aggregate_tensile_strength_mpa": AGGREGATE_FT})
+    network = build_network(mesh, coupled)
+    law = coupled.materials.coupled
+    facets = slice(0, mesh.n_facets)
+    assert np.all(network.law[facets] == LAW_COUPLED)
+    w_max = network.crack_width_max[facets]
+    assert np.all(w_max[inside] == pytest.approx(law.crack_width_for(AGGREGATE_FT)))
+    assert np.all(w_max[~inside] == pytest.approx(
+        law.crack_width_for(coupled.materials.mortar.tensile_strength_mpa)))
+    half_area = 0.5 * mesh.facet_length * mesh.thickness
+    np.testing.assert_allclose(network.cohesion[facets][inside],
+                               law.shear_strength_ratio * AGGREGATE_FT * half_area[inside],
+                               rtol=1e-14)
 
 
 def test_unset_aggregates_stay_elastic_bitwise_as_before(meshes):
