@@ -189,7 +189,7 @@ def stored_energies(law, kn, ks, tensile_force, crack_width_max, delta_n, delta_
     for p in prange(len(delta_n)):
         e = p // 2
         out[p] = stored_energy(law[e], delta_n[p], delta_s[p], force_n[p], force_s[p], kn[e],
-                               ks[e], tensile_force[e], crack_width_max, opening[p],
+                               ks[e], tensile_force[e], crack_width_max[e], opening[p],
                                plastic_n[p], plastic_s[p])
 
 
