@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from mesocrete.mechanics import kernels
-from mesocrete.mechanics.explicit import check_status, relax
+from mesocrete.mechanics.explicit import check_status, relax, spring_pass
 from mesocrete.mechanics.state import SolverError, SolverState
 from mesocrete.mechanics.stiffness import TimeStep, free_dofs, stable_time_step
 
@@ -85,14 +85,7 @@ def test_energy_balance_over_a_loading_run(aggregate_network):
 def _spring_forces_for(network, displacement):
     state = SolverState.zeros(network)
     state.displacement[:] = displacement
-    n = network
-    kernels.spring_forces(
-        state.displacement, n.body_a, n.body_b, n.lever_a, n.lever_b, n.normal, n.kn, n.ks,
-        n.law, n.tensile_force, n.yield_deformation, n.cohesion, n.tan_friction,
-        n.tan_residual, n.crack_width_max, n.slip_max, state.active, state.opening,
-        state.plastic_n, state.plastic_s, state.slip_total, state.failed, state.force_n,
-        state.force_s, state.delta_n, state.delta_s, state.edge_force, state.spring_work,
-        state.dissipation)
+    spring_pass(network, state)
     return state
 
 
