@@ -49,6 +49,7 @@ def trial_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks,
     Out: the trial history, the dissipation by mechanism of reaching it from the committed
     one (trial_dissipation (n_springs, 5)), forces and deformations per point, edge_force
     per edge (as in kernels.spring_forces) and, if want_tangent, tangent (n_springs, 4).
+    Strengths, crack_width_max included, are per edge (n_edges,).
     """
     for e in prange(len(kn)):
         a = body_a[e]
@@ -67,7 +68,7 @@ def trial_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks,
                 trial_dissipation[p, 1], trial_dissipation[p, 2], \
                 trial_dissipation[p, 3], trial_dissipation[p, 4] = spring_law(
                     dn, ds, kind, kn[e], ks[e], tensile_force[e], yield_deformation[e],
-                    cohesion[e], tan_friction[e], tan_residual[e], crack_width_max,
+                    cohesion[e], tan_friction[e], tan_residual[e], crack_width_max[e],
                     slip_max, opening[p], plastic_n[p], plastic_s[p], slip_total[p],
                     failed[p])
             if want_tangent:
@@ -81,7 +82,7 @@ def trial_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks,
                         fn1, fs1, _, _, _, _, _, _, _, _, _, _ = spring_law(
                             dn + step_n, ds + step_s, kind, kn[e], ks[e], tensile_force[e],
                             yield_deformation[e], cohesion[e], tan_friction[e],
-                            tan_residual[e], crack_width_max, slip_max, opening[p],
+                            tan_residual[e], crack_width_max[e], slip_max, opening[p],
                             plastic_n[p], plastic_s[p], slip_total[p], failed[p])
                         slope_n = (fn1 - fn) / (side * h)
                         slope_s = (fs1 - fs) / (side * h)
@@ -195,7 +196,7 @@ def path_work(law, kn, ks, tensile_force, yield_deformation, cohesion, tan_frict
             offset_before = pn
             fn, fs, o, pn, ps, st, fl, _, _, _, _, _ = spring_law(
                 dn, ds, kind, kn[e], ks[e], tensile_force[e], yield_deformation[e],
-                cohesion[e], tan_friction[e], tan_residual[e], crack_width_max, slip_max,
+                cohesion[e], tan_friction[e], tan_residual[e], crack_width_max[e], slip_max,
                 o, pn, ps, st, fl)
             total += work_increment(dn_old, ds_old, fn_old, fs_old, offset_before, dn, ds,
                                     fn, fs, pn)

@@ -179,7 +179,8 @@ def spring_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks
     failed), forces (force_n, force_s), last deformation (delta_n, delta_s), accumulated
     work on the spring (spring_work) and its dissipation by mechanism (dissipation
     (n_springs, 5), columns laws.MECHANISMS). Per edge (out): edge_force = (fx, fy) on body a (body b gets the
-    opposite), moment on a about its centroid, moment on b about its centroid.
+    opposite), moment on a about its centroid, moment on b about its centroid. Strengths,
+    crack_width_max included, are per edge (n_edges,).
     """
     for e in prange(len(kn)):
         a = body_a[e]
@@ -209,7 +210,7 @@ def spring_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks
             fn, fs, opening[p], plastic_n[p], plastic_s[p], slip_total[p], failed[p], \
                 d_tension, d_cohesion, d_friction, d_compression, d_plate = spring_law(
                     dn, ds, kind, kn[e], ks[e], tensile_force[e], yield_deformation[e],
-                    cohesion[e], tan_friction[e], tan_residual[e], crack_width_max,
+                    cohesion[e], tan_friction[e], tan_residual[e], crack_width_max[e],
                     slip_max, opening[p], plastic_n[p], plastic_s[p], slip_total[p],
                     failed[p])
             dissipation[p, 0] += d_tension
@@ -286,7 +287,7 @@ def stored_energies(law, kn, ks, tensile_force, crack_width_max, delta_n, delta_
     for p in prange(len(delta_n)):
         e = p // 2
         out[p] = stored_energy(law[e], delta_n[p], delta_s[p], force_n[p], force_s[p], kn[e],
-                               ks[e], tensile_force[e], crack_width_max, opening[p],
+                               ks[e], tensile_force[e], crack_width_max[e], opening[p],
                                plastic_n[p], plastic_s[p])
 
 

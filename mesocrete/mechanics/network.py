@@ -12,6 +12,9 @@ Stiffness (paper eq. 1) as two half-springs in series, one in each body's materi
     1/ks = [h1(1+ν1)/E1  + h2(1+ν2)/E2 ] / (b·t)
 which is eq. 1 when the two materials are equal. Interface springs (aggregate–mortar and
 aggregate–aggregate) are scaled by the spec's interface stiffness and strength factors.
+Aggregate springs are elastic unless the spec gives the aggregate a tensile strength
+(high-strength concrete): then they soften like mortar springs with the aggregate's own
+strength, cohesion and crack width (Materials.aggregate_crack_width_max_mm).
 A plate contact is the cell's half-spring in series with a plate half-spring of the same
 depth in the plate's modulus.
 """
@@ -58,7 +61,7 @@ class Network:
     cohesion: np.ndarray       # (n_edges,) of one point, N
     tan_friction: np.ndarray   # (n_edges,) tan φ (plate contacts: μ)
     tan_residual: np.ndarray   # (n_edges,) tan φ_res
-    crack_width_max: float     # mm
+    crack_width_max: np.ndarray  # (n_edges,) crack width at zero tension, mm
     slip_max: float            # shear slip that exhausts the cohesion, mm
 
     # --- per integration point (2 per edge) ---
@@ -162,15 +165,28 @@ def build_network(mesh: Mesh, spec: SpecimenSpec) -> Network:
     strength = np.where(interface, m.interface_strength_factor, 1.0)
     f_t = m.mortar.tensile_strength_mpa
     half_area = 0.5 * mesh.facet_length * t  # each integration point carries b/2
+    inside = kind == FACET_AGGREGATE
     coupled = m.model == "coupled"
     cracking_law = LAW_COUPLED if coupled else LAW_SOFTENING
-    facet_law = np.where(kind == FACET_AGGREGATE, LAW_ELASTIC, cracking_law).astype(np.int8)
     # the coupled law: the cohesion slot holds the shear strength F_s = q·F_t, the
     # friction that of the damaged share's slider, w_max that of G_t (laws.py)
     cohesion_factor = m.coupled.shear_strength_ratio if coupled else m.cohesion_factor
     friction_deg = m.coupled.friction_angle_deg if coupled else m.friction_angle_deg
-    crack_width_max = (m.coupled.crack_width_for(m.mortar.tensile_strength_mpa) if coupled
-                       else m.crack_width_max_mm)
+    mortar_w_max = (m.coupled.crack_width_for(m.mortar.tensile_strength_mpa) if coupled
+                    else m.crack_width_max_mm)
+    facet_f_t = f_t * strength
+    facet_cohesion = cohesion_factor * f_t * strength   # (this order: bitwise as before)
+    facet_w_max = np.full(mesh.n_facets, mortar_w_max)
+    if m.aggregate_fracture:
+        # aggregates crack by the mortar's law with their own strength and crack width
+        facet_law = np.full(mesh.n_facets, cracking_law, np.int8)
+        facet_f_t[inside] = m.aggregate_tensile_strength_mpa
+        factor = (cohesion_factor if m.aggregate_cohesion_factor is None
+                  else m.aggregate_cohesion_factor)
+        facet_cohesion[inside] = factor * m.aggregate_tensile_strength_mpa
+        facet_w_max[inside] = m.aggregate_crack_width_max_mm
+    else:
+        facet_law = np.where(inside, LAW_ELASTIC, cracking_law).astype(np.int8)
 
     # ---- plate contacts ---------------------------------------------------------------
     plate_of_edge = plate_edges(setup, mesh)
@@ -198,9 +214,11 @@ def build_network(mesh: Mesh, spec: SpecimenSpec) -> Network:
     ks = 0.5 * np.concatenate([ks_f, ks_c])
     law = np.concatenate([facet_law, contact_law])
     zeros_c = np.zeros(n_contacts)
-    tensile_force = np.concatenate([f_t * strength * half_area, zeros_c])
+    tensile_force = np.concatenate([facet_f_t * half_area, zeros_c])
     yield_deformation = np.concatenate([m.compressive_strain_factor * (h1 + h2), zeros_c])
-    cohesion = np.concatenate([cohesion_factor * f_t * strength * half_area, zeros_c])
+    cohesion = np.concatenate([facet_cohesion * half_area, zeros_c])
+    # plate contacts never soften: any value
+    crack_width_max = np.concatenate([facet_w_max, np.full(n_contacts, mortar_w_max)])
     tan_friction = np.concatenate([np.full(n_facets, tan_deg(friction_deg)), contact_mu])
     tan_residual = np.concatenate([np.full(n_facets, tan_deg(m.residual_friction_angle_deg)),
                                    contact_mu])
