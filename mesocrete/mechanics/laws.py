@@ -28,7 +28,8 @@ Rules (each tested on a single spring in tests/mechanics/test_laws.py):
     spring) is scaled by the cohesion left, g = 1 − slip_total/slip_max, so a spring whose
     cohesion is exhausted carries no tension. Together with the first rule each damage
     weakens the other mode.
-  * Elastic springs (inside aggregates) never crack or yield.
+  * Elastic springs (inside aggregates, unless materials gives them a strength: then they
+    follow the cracking law with their own constants) never crack or yield.
   * Plate contact: compression only; shear bonded (elastic) or Coulomb friction μ·|Fn|.
 
 Dissipation by mechanism (N·mm, per spring, returned as increments ≥ 0 by `spring_law`, so
