@@ -54,10 +54,13 @@ def test_plot_pages_load_plotly_and_purge_their_plots_when_left(page, live, fini
     page.goto("/#/new")
     page.wait_for_selector("form")
     assert page.evaluate("typeof window.Plotly") == "undefined"
-    for route, plot in ((f"#/run/{finished_runs[0]}", "#curve-plot"),
-                        (f"#/compare?ids={','.join(finished_runs)}", "#compare-plot")):
+    # every plot a page draws is purged when it is left (the run page: its curve and its
+    # energy by mechanism)
+    for route, plots in ((f"#/run/{finished_runs[0]}", ["curve-plot", "energy-plot"]),
+                         (f"#/compare?ids={','.join(finished_runs)}", ["compare-plot"])):
         page.goto(f"/{route}")
-        page.wait_for_selector(f"{plot} .main-svg")
+        for plot in plots:
+            page.wait_for_selector(f"#{plot} .main-svg")
         page.evaluate("""() => {
           window.__purged = [];
           if (window.__purgeSpied) return;        // the same Plotly serves every page
@@ -67,6 +70,6 @@ def test_plot_pages_load_plotly_and_purge_their_plots_when_left(page, live, fini
         }""")
         page.goto("/#/runs")
         page.wait_for_selector("#runs-table")
-        assert page.evaluate("window.__purged") == [plot.lstrip("#")]
+        assert page.evaluate("window.__purged") == plots
     loads = [p for p in api_paths(page) if "plotly" in p]
     assert len(loads) == 1 and loads[0].startswith("/vendor/plotly.min.js?v="), loads  # once
