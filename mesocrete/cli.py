@@ -273,16 +273,24 @@ def _study_seeds(arguments: argparse.Namespace) -> int:
     return 0
 
 
+def parse_assignments(texts: list[str] | None) -> dict:
+    """PATH=VALUE texts (--set) -> {path: value}, the value read as JSON where it is JSON
+    (4.0, true, "x") and kept as text otherwise."""
+    values = {}
+    for assignment in texts or []:
+        path, _, text = assignment.partition("=")
+        try:
+            values[path] = json.loads(text)
+        except json.JSONDecodeError:
+            values[path] = text
+    return values
+
+
 def _study_lab(arguments: argparse.Namespace) -> int:
     from .studies import lab_report, lab_suite
 
     material, overrides = {}, {}
-    for assignment in arguments.set or []:
-        path, _, text = assignment.partition("=")
-        try:
-            value = json.loads(text)
-        except json.JSONDecodeError:
-            value = text
+    for path, value in parse_assignments(arguments.set).items():
         (material if path.startswith("materials.") else overrides)[path] = value
     tests = arguments.tests.split(",") if arguments.tests else list(lab_suite.DEFAULT_TESTS)
     try:

@@ -15,6 +15,7 @@ import argparse
 import json
 from pathlib import Path
 
+from mesocrete.cli import parse_assignments
 from mesocrete.io.json_values import plain_json
 from mesocrete.studies import dissipation, lab_suite
 
@@ -28,13 +29,7 @@ def main() -> None:
                         help="also σ2/σ1 = 0.5 and the f_t, E sensitivity of C2, and write "
                              "the validation table (lab_suite.validation_rows)")
     arguments = parser.parse_args()
-    overrides = {}
-    for assignment in arguments.set:
-        path, _, text = assignment.partition("=")
-        try:
-            overrides[path] = json.loads(text)
-        except json.JSONDecodeError:
-            overrides[path] = text
+    overrides = parse_assignments(arguments.set)
 
     def on_run(name, summary):
         print(f"{name:12s} {summary['n_cells']:6d} cells, peak {summary['peak_stress_mpa']:.3f} "

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .kernels import stored_energies
 from .laws import MECHANISMS
 from .network import Network
 
@@ -79,8 +80,6 @@ class SolverState:
     # --- energies (N·mm) ----------------------------------------------------------------
     def stored_energy(self, network: Network) -> float:
         """The springs' elastic energy (laws.stored_energy), summed in index order."""
-        from .kernels import stored_energies
-
         n = network
         per_spring = np.empty(n.n_springs)
         stored_energies(n.law, n.kn, n.ks, n.tensile_force, n.crack_width_max, self.delta_n,
