@@ -256,6 +256,15 @@ def coupled_law(dn, ds, kn, ks, tensile_force, yield_deformation, shear_force, t
     ratio = ellipse_ratio(kn * elastic, ks * ds, tensile_force, shear_force,
                           kn * yield_deformation)
     kappa = max(kappa_before, ratio)
+    if kappa <= 1.0:
+        # Inside the surface and never beyond it (most springs, most of a run): no damage,
+        # so the general expressions below reduce to these, to the last bit; the slider
+        # still follows its slip, which counts once the spring is damaged.
+        fn = kn * elastic
+        _, plastic_after, _ = friction_shear(ds, ks, fn, tan_friction, plastic_s)
+        return fn, ks * ds, kappa * peak_opening, plastic_n, plastic_after, \
+            slip_total + abs(plastic_after - plastic_s), failed, 0.0, 0.0, 0.0, \
+            d_compression, 0.0
     kappa_failure = crack_width_max / peak_opening
     damage_before = coupled_damage(kappa_before, kappa_failure)
     damage = coupled_damage(kappa, kappa_failure)
