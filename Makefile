@@ -3,6 +3,9 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 WORKERS ?= 1
+## Test processes (pytest-xdist): the science modules share them; the service and browser
+## tests stay in one (tests/conftest.py).
+TEST_PROCESSES ?= 2
 STAMP  := $(VENV)/.installed
 
 .PHONY: run test test-fast bench install clean
@@ -24,7 +27,7 @@ run: $(STAMP)
 test: $(STAMP)
 	bash scripts/ensure-services.sh
 	bash scripts/ensure-chromium.sh
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(TEST_PROCESSES) --dist loadgroup --durations=25
 
 ## Everything except the long physics runs and the browser.
 test-fast: $(STAMP)

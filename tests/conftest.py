@@ -8,6 +8,7 @@ missing fails and says what to run, it never skips.
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 import pytest
 
@@ -42,3 +43,22 @@ def redis_url() -> str:
     yield REDIS_URL
     connection.flushdb()
     connection.close()
+
+
+#: Test folders (and top-level modules) that share this machine's Redis database, the
+#: PostgreSQL database `test`, the frontend build or the browser: they run one after the
+#: other in one process.
+SHARED_SERVICE_TESTS = ("service", "browser", "test_core_without_service.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    """With pytest-xdist (`make test` runs `-n 2 --dist loadgroup`): the service and
+    browser tests form one group, run in order in one process; every other module is a
+    group of its own, so its module fixtures (the paper table's full runs, the seed
+    studies) are computed once. Without xdist the marks do nothing."""
+    root = Path(__file__).parent
+    for item in items:
+        relative = Path(str(item.fspath)).relative_to(root)
+        group = ("services" if relative.parts[0] in SHARED_SERVICE_TESTS
+                 else relative.as_posix())
+        item.add_marker(pytest.mark.xdist_group(group))
