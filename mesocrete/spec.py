@@ -165,6 +165,14 @@ class CoupledLaw(_Model):
                     "carries (deg): tan 31° = 0.6, the shear-friction coefficient of "
                     "concrete cracks in design codes (ACI 318: 0.6 to 1.0).")
 
+    compressive_softening_ratio: float | None = Field(
+        None, gt=1, le=1000,
+        description="Optional softening of the compressive cap: past its yield the "
+                    "compressive force falls linearly with the plastic compression c, to "
+                    "0.2 of F_c at c = this ratio × δ_cmax, and stays there (crushed "
+                    "concrete's residual strength; assumed). Unset: perfectly plastic, as "
+                    "the paper's law. Above 1, so that no spring snaps back.")
+
     def crack_width_for(self, tensile_strength_mpa: float) -> float:
         """w_max (mm) of linear softening that dissipates G_t: 2·G_t/f_t (G_t in N/mm)."""
         return 2.0 * self.fracture_energy_n_per_m * 1e-3 / tensile_strength_mpa
@@ -430,6 +438,7 @@ HASH_NEUTRAL_DEFAULTS: dict[str, Any] = {
     "materials.aggregate_tensile_strength_mpa": None,
     "materials.aggregate_cohesion_factor": None,
     "materials.aggregate_fracture_energy_n_per_m": None,
+    "materials.coupled.compressive_softening_ratio": None,
 }
 
 

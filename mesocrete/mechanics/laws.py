@@ -39,7 +39,8 @@ each spring's dissipation never decreases):
   shear_cohesion  c_eff·|Δ plastic_s|, and the stored tensile energy an open spring loses
                   when shear damage lowers its envelope.
   shear_friction  tan φ·(compression)·|Δ plastic_s|.
-  compression     F_y·|Δδp| with F_y = kn·δ_cmax (perfect plasticity).
+  compression     F_y·|Δδp| with F_y = kn·δ_cmax (perfect plasticity; the coupled law's
+                  optional softening cap: ∫F_y(c) dc).
   plate_friction  μ·|Fn|·|Δ plastic_s| of a plate contact that slides (the specimen–platen
                   interface, not the concrete).
 Their sum is the springs' work less their stored energy, up to the O(Δ²) difference
@@ -240,17 +241,61 @@ def coupled_damage(kappa, kappa_failure):
     return 1.0 - coupled_strength_left(kappa, kappa_failure) / kappa
 
 
+#: The compressive cap's softening (coupled law, optional): the yield force falls linearly
+#: with the compressive plastic deformation c = −δp to this share of F_c, which remains
+#: (crushed concrete keeps a residual strength; assumed, docs/SPRING_LAWS.md).
+COMPRESSIVE_RESIDUAL = 0.2
+
+
+@njit(cache=True, inline="always")
+def compressive_yield(crushed, yield_deformation, softening):
+    """δ_y(c): the elastic compression a spring yields at after a compressive plastic
+    deformation c (mm). softening r > 1: linear from δ_cmax to COMPRESSIVE_RESIDUAL·δ_cmax
+    over c = r·δ_cmax; r = 0: perfectly plastic."""
+    if softening <= 0.0:
+        return yield_deformation
+    falling = yield_deformation - (1.0 - COMPRESSIVE_RESIDUAL) * crushed / softening
+    return max(falling, COMPRESSIVE_RESIDUAL * yield_deformation)
+
+
+@njit(cache=True, inline="always")
+def softening_cap(dn, plastic_n, yield_deformation, softening):
+    """Return mapping of a spring compressed past its softening cap: (plastic_n after,
+    the plastic work kn·∫δ_y dc / kn, i.e. ∫δ_y dc in mm²). On the falling branch
+    dn + c = −δ_y(c) is linear in c (slope 1 − (1 − R)/r > 0 for r > 1), then the plateau."""
+    crushed_before = -plastic_n
+    rate = (1.0 - COMPRESSIVE_RESIDUAL) / softening
+    end = softening * yield_deformation       # c where the residual plateau begins
+    crushed = (-dn - yield_deformation) / (1.0 - rate)
+    if crushed > end:
+        crushed = -dn - COMPRESSIVE_RESIDUAL * yield_deformation
+    # ∫ δ_y dc from crushed_before to crushed: trapezoids on the falling piece and plateau
+    split = min(max(end, crushed_before), crushed)
+    falling = 0.5 * (compressive_yield(crushed_before, yield_deformation, softening)
+                     + compressive_yield(split, yield_deformation, softening)) * \
+        (split - crushed_before)
+    plateau = COMPRESSIVE_RESIDUAL * yield_deformation * (crushed - split)
+    return -crushed, falling + plateau
+
+
 @njit(cache=True, inline="always")
 def coupled_law(dn, ds, kn, ks, tensile_force, yield_deformation, shear_force, tan_friction,
-                crack_width_max, opening, plastic_n, plastic_s, slip_total, failed):
-    """Forces of a coupled-law spring; returns spring_law's tuple."""
+                crack_width_max, softening, opening, plastic_n, plastic_s, slip_total,
+                failed):
+    """Forces of a coupled-law spring; returns spring_law's tuple. softening: the
+    compressive cap's (compressive_yield; 0: perfectly plastic)."""
     elastic = dn - plastic_n
     d_compression = 0.0
-    if elastic < -yield_deformation:
-        plastic_before = plastic_n
-        plastic_n = dn + yield_deformation
-        elastic = -yield_deformation
-        d_compression = kn * yield_deformation * (plastic_before - plastic_n)
+    if softening <= 0.0:
+        if elastic < -yield_deformation:
+            plastic_before = plastic_n
+            plastic_n = dn + yield_deformation
+            elastic = -yield_deformation
+            d_compression = kn * yield_deformation * (plastic_before - plastic_n)
+    elif elastic < -compressive_yield(-plastic_n, yield_deformation, softening):
+        plastic_n, plastic_work = softening_cap(dn, plastic_n, yield_deformation, softening)
+        elastic = dn - plastic_n
+        d_compression = kn * plastic_work
     peak_opening = tensile_force / kn
     kappa_before = opening / peak_opening
     ratio = ellipse_ratio(kn * elastic, ks * ds, tensile_force, shear_force,
@@ -353,10 +398,11 @@ def spring_law(dn, ds, kind, kn, ks, tensile_force, yield_deformation, cohesion,
         return contact_normal(dn, kn), ks * ds, opening, plastic_n, plastic_s, slip_total, \
             failed, 0.0, 0.0, 0.0, 0.0, 0.0
     if kind == LAW_COUPLED:
-        # the cohesion slot carries the shear strength F_s, as the tensile strength's
+        # the cohesion slot carries the shear strength F_s, as the tensile strength's;
+        # tan_residual (no residual friction angle here) the compressive cap's softening
         return coupled_law(dn, ds, kn, ks, tensile_force, yield_deformation, cohesion,
-                           tan_friction, crack_width_max, opening, plastic_n, plastic_s,
-                           slip_total, failed)
+                           tan_friction, crack_width_max, tan_residual, opening, plastic_n,
+                           plastic_s, slip_total, failed)
     if kind == LAW_CONTACT_FRICTION:
         fn = contact_normal(dn, kn)
         fs, plastic_s, d_plate = friction_shear(ds, ks, fn, tan_friction, plastic_s)

@@ -220,8 +220,11 @@ def build_network(mesh: Mesh, spec: SpecimenSpec) -> Network:
     # plate contacts never soften: any value
     crack_width_max = np.concatenate([facet_w_max, np.full(n_contacts, mortar_w_max)])
     tan_friction = np.concatenate([np.full(n_facets, tan_deg(friction_deg)), contact_mu])
-    tan_residual = np.concatenate([np.full(n_facets, tan_deg(m.residual_friction_angle_deg)),
-                                   contact_mu])
+    # the coupled law has no residual friction angle: its slot carries the compressive
+    # cap's softening ratio (laws.compressive_yield; 0: perfectly plastic)
+    facet_residual = (m.coupled.compressive_softening_ratio or 0.0) if coupled \
+        else tan_deg(m.residual_friction_angle_deg)
+    tan_residual = np.concatenate([np.full(n_facets, facet_residual), contact_mu])
 
     # ---- bodies -----------------------------------------------------------------------
     # a plate's reference point: the middle of its contact edges' extent; its lever (for

@@ -9,6 +9,7 @@ import pytest
 
 from mesocrete.mechanics.laws import (
     COMPRESSION,
+    COMPRESSIVE_RESIDUAL,
     FAILED_SHEAR,
     FAILED_TENSION,
     LAW_COUPLED,
@@ -187,8 +188,10 @@ class MortarSpring:
     """One integration point driven along a (δn, δs) path, as the kernels drive it: its
     history, its dissipation by mechanism and its trapezoidal work."""
 
-    def __init__(self, kind=LAW_SOFTENING, tan_friction=TAN_PHI):
+    def __init__(self, kind=LAW_SOFTENING, tan_friction=TAN_PHI, softening=0.0):
         self.kind, self.tan_friction = kind, tan_friction
+        # the coupled law's tan_residual slot carries its cap's softening ratio
+        self.residual = softening if kind == LAW_COUPLED else TAN_RES
         self.history = (0.0, 0.0, 0.0, 0.0, 0)  # opening, plastic_n, plastic_s, slip, failed
         self.dissipation = np.zeros(len(MECHANISMS))
         self.work = 0.0
@@ -196,7 +199,7 @@ class MortarSpring:
 
     def to(self, dn, ds):
         fn, fs, *history, = spring_law(dn, ds, self.kind, KN, KS, FT, YIELD, COHESION,
-                                       self.tan_friction, TAN_RES, W_MAX, SLIP_MAX,
+                                       self.tan_friction, self.residual, W_MAX, SLIP_MAX,
                                        *self.history)
         self.history = tuple(history[:5])
         increments = np.array(history[5:])
@@ -283,16 +286,17 @@ def test_each_mechanism_dissipates_what_its_rule_says():
     assert spring.dissipation[SHEAR_COHESION] == pytest.approx(exact, rel=1e-3)
 
 
-@pytest.mark.parametrize("kind", [LAW_SOFTENING, LAW_COUPLED])
+@pytest.mark.parametrize("kind, softening", [(LAW_SOFTENING, 0.0), (LAW_COUPLED, 0.0),
+                                             (LAW_COUPLED, 1.5)])
 @pytest.mark.parametrize("seed", range(4))
-def test_dissipation_never_decreases_and_closes_the_energy_balance(seed, kind):
+def test_dissipation_never_decreases_and_closes_the_energy_balance(seed, kind, softening):
     """A random mixed path of opening, closing, crushing and slipping: every increment of
     every mechanism is ≥ 0 (asserted in MortarSpring.to), and the mechanisms together
     account for the spring's work less its stored energy."""
     rng = np.random.default_rng(seed)
     corners = np.column_stack([rng.uniform(-3 * YIELD, 1.5 * W_MAX, 12),
                                rng.uniform(-0.3 * SLIP_MAX, 0.3 * SLIP_MAX, 12)])
-    spring = MortarSpring(kind)
+    spring = MortarSpring(kind, softening=softening)
     before = spring.dissipation.copy()
     for corner in corners:
         spring.walk(np.array([[spring.dn, spring.ds], corner]))
@@ -345,3 +349,53 @@ def test_coupled_mode_ii_energy_is_tied_to_mode_i_by_q_squared_kn_over_ks():
     mode_i = tension.dissipation.sum()
     mode_ii = shear.dissipation.sum()
     assert mode_ii / mode_i == pytest.approx(Q**2 * KN / KS, rel=5e-3)
+
+
+SOFTENING = 3.0   # the cap falls to COMPRESSIVE_RESIDUAL·F_c over 3·δ_cmax of crushing
+
+
+def test_coupled_cap_softens_linearly_to_its_residual_then_stays():
+    """Crushed monotonically: F_c up to δ_cmax, then the yield force falls linearly with
+    the plastic compression c to R·F_c at c = r·δ_cmax, then a plateau. Unloading is
+    elastic; reloading yields where the cap was left."""
+    spring = MortarSpring(LAW_COUPLED, softening=SOFTENING)
+    f_c = KN * YIELD
+    for dn in np.linspace(0.0, -8 * YIELD, 4001)[1:]:
+        fn, _ = spring.to(dn, 0.0)
+        crushed = -spring.history[1]
+        expected = f_c * max(1.0 - (1.0 - COMPRESSIVE_RESIDUAL) * crushed / (SOFTENING * YIELD),
+                             COMPRESSIVE_RESIDUAL)
+        if crushed > 0:
+            assert -fn == pytest.approx(expected, rel=1e-9)
+    assert -spring.fn == pytest.approx(COMPRESSIVE_RESIDUAL * f_c, rel=1e-9)
+    # plastic work: the trapezoid under the falling line, then the plateau
+    crushed = -spring.history[1]
+    end = SOFTENING * YIELD
+    exact = 0.5 * (1 + COMPRESSIVE_RESIDUAL) * f_c * end \
+        + COMPRESSIVE_RESIDUAL * f_c * (crushed - end)
+    assert spring.dissipation[COMPRESSION] == pytest.approx(exact, rel=1e-9)
+    # unload elastically, reload: yield at the residual force, not at F_c
+    plastic = spring.history[1]
+    assert spring.to(plastic - 0.1 * YIELD, 0.0)[0] == pytest.approx(-0.1 * f_c, rel=1e-9)
+    assert spring.to(plastic - YIELD, 0.0)[0] == pytest.approx(-COMPRESSIVE_RESIDUAL * f_c,
+                                                              rel=1e-9)
+
+
+def test_coupled_cap_in_one_big_step_lands_where_small_steps_do():
+    """The return mapping solves the falling branch exactly: one step to a deformation
+    gives the force and plastic work of a thousand small steps to it."""
+    for target in (-2.0 * YIELD, -3.5 * YIELD, -6.0 * YIELD):
+        fine, coarse = (MortarSpring(LAW_COUPLED, softening=SOFTENING) for _ in range(2))
+        for dn in np.linspace(0.0, target, 1001)[1:]:
+            fine.to(dn, 0.0)
+        coarse.to(target, 0.0)
+        assert coarse.fn == pytest.approx(fine.fn, rel=1e-9)
+        assert coarse.dissipation[COMPRESSION] == pytest.approx(
+            fine.dissipation[COMPRESSION], rel=1e-9)
+
+
+def test_coupled_cap_unset_is_perfectly_plastic():
+    spring = MortarSpring(LAW_COUPLED)
+    for dn in np.linspace(0.0, -8 * YIELD, 200)[1:]:
+        spring.to(dn, 0.0)
+    assert spring.fn == pytest.approx(-KN * YIELD, rel=1e-12)
