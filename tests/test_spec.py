@@ -238,3 +238,16 @@ def test_the_material_model_is_paper_or_coupled():
         SpecimenSpec.model_validate({"materials": {"model": "ldpm"}})
     with pytest.raises(ValidationError, match="shear_strength_ratio"):
         SpecimenSpec.model_validate({"materials": {"coupled": {"shear_strength_ratio": 0}}})
+
+
+def test_compressive_softening_cap_is_optional_and_refuses_a_snap_back():
+    default = SpecimenSpec()
+    assert default.materials.coupled.compressive_softening_ratio is None
+    assert "compressive_softening_ratio" not in default.canonical_json()
+    capped = build(materials={"model": "coupled",
+                              "coupled": {"compressive_softening_ratio": 3.0}})
+    assert capped.spec_hash() != build(materials={"model": "coupled"}).spec_hash()
+    assert SpecimenSpec.model_validate_json(capped.canonical_json()) == capped
+    # r ≤ 1 would fall faster than the spring unloads: refused with the field's name
+    with pytest.raises(ValidationError, match="compressive_softening_ratio"):
+        build(materials={"model": "coupled", "coupled": {"compressive_softening_ratio": 1.0}})

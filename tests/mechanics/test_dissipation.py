@@ -10,7 +10,7 @@ from mesocrete.analysis import dissipation_split
 from mesocrete.geometry import build_mesh
 from mesocrete.mechanics.explicit import ExplicitMethod
 from mesocrete.mechanics.kernels import stored_energies
-from mesocrete.mechanics.laws import MECHANISMS
+from mesocrete.mechanics.laws import LAW_COUPLED, MECHANISMS
 from mesocrete.mechanics.network import build_network
 from mesocrete.mechanics.state import SolverState
 from mesocrete.simulation import simulate
@@ -18,15 +18,21 @@ from mesocrete.simulation import simulate
 from .conftest import small_spec
 
 
+#: The coupled model with its optional softening cap in compression (laws.compressive_yield).
+CAPPED = "coupled, capped"
+
+
 def _cracking_spec(model="paper", **solver):
+    materials = ({"model": "coupled", "coupled": {"compressive_softening_ratio": 3.0}}
+                 if model == CAPPED else {"model": model})
     return small_spec(aggregates=True, plates={"restraint": "friction"},
-                      materials={"model": model},
+                      materials=materials,
                       loading={"strain_increment": 2e-4, "max_strain": 6e-3,
                                "stop_stress_fraction": 0.5},
                       solver=solver)
 
 
-@pytest.mark.parametrize("model", ["paper", "coupled"])
+@pytest.mark.parametrize("model", ["paper", "coupled", CAPPED])
 def test_every_springs_dissipation_never_decreases_through_peak_and_softening(model):
     spec = _cracking_spec(model)
     mesh = build_mesh(spec)
@@ -53,6 +59,11 @@ def test_every_springs_dissipation_never_decreases_through_peak_and_softening(mo
     assert abs(booked.sum() - dissipated.sum()) < 1e-3 * dissipated.sum()
     for column, name in enumerate(MECHANISMS):
         assert state.dissipation[:, column].sum() > 0, name   # every mechanism acted
+    if model == CAPPED:
+        # crushed springs hold less than F_c: the cap did soften
+        crushed = (state.plastic_n < 0) & (network.per_spring(network.law) == LAW_COUPLED)
+        f_c = network.per_spring(network.kn * network.yield_deformation)
+        assert np.any(-state.force_n[crushed] < 0.9 * f_c[crushed])
 
 
 @pytest.mark.parametrize("model, method", [("paper", "explicit"), ("paper", "implicit"),
