@@ -169,8 +169,8 @@ class CoupledLaw(_Model):
         None, gt=1, le=1000,
         description="Optional softening of the compressive cap: past its yield the "
                     "compressive force falls linearly with the plastic compression c, to "
-                    "0.2 of F_c at c = this ratio × δ_cmax, and stays there (crushed "
-                    "concrete's residual strength; assumed). Unset: perfectly plastic, as "
+                    "0.2 of F_c at c = this ratio × δ_cmax, and stays there (an assumed "
+                    "residual). Unset: perfectly plastic, as "
                     "the paper's law. Above 1, so that no spring snaps back.")
 
     def crack_width_for(self, tensile_strength_mpa: float) -> float:

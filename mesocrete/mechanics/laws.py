@@ -19,6 +19,7 @@ Rules (each tested on a single spring in tests/mechanics/test_laws.py):
     closes without residual force; no tension beyond w_max.
   * Compression: linear to δ_cmax, perfectly plastic beyond; unloading is elastic (kn)
     from the plastic offset δp. A closed crack carries compression with the full kn.
+    (The coupled law may instead soften in compression: compressive_yield.)
   * Shear: elastic ks; capacity (Mohr–Coulomb) c_eff + tan φ · max(−Fn, 0). The cohesion
     decays with the tensile damage (c_eff = c·F_env(κ)/F_tmax) and linearly with the
     accumulated slip (to zero at slip_total = slip_max), so slip back and forth wears the
@@ -243,7 +244,8 @@ def coupled_damage(kappa, kappa_failure):
 
 #: The compressive cap's softening (coupled law, optional): the yield force falls linearly
 #: with the compressive plastic deformation c = −δp to this share of F_c, which remains
-#: (crushed concrete keeps a residual strength; assumed, docs/SPRING_LAWS.md).
+#: (assumed, not fitted: a crushed spring keeps some strength, so that cells never pass
+#: through one another freely; docs/SPRING_LAWS.md).
 COMPRESSIVE_RESIDUAL = 0.2
 
 
