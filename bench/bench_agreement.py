@@ -2,13 +2,15 @@
 
     .venv/bin/python -m bench.bench_agreement agree C3     # errors vs the tightest explicit
     .venv/bin/python -m bench.bench_agreement full 4.0     # a C1 full curve, both methods
+    .venv/bin/python -m bench.bench_agreement agree C3 --set materials.model=coupled
 
 agree: the preset's full curve with the explicit method at its tightest setting (tolerance
 1e-6 for C3, 1e-5 otherwise) as the reference; the explicit preset, the implicit preset
 and the implicit method with its tolerance 100× tighter, each by studies.metrics.errors
 (strength, strain at peak, RMS of the whole curve / peak), and the tighter implicit run
 against the preset one. full: one C1 full curve at the given cell size (mm) per method,
-compile excluded, one run each (seconds compare only within the run).
+compile excluded, one run each (seconds compare only within the run). --set PATH=VALUE
+(repeatable): a field for every run, e.g. the material model.
 """
 
 from __future__ import annotations
@@ -18,12 +20,17 @@ import json
 import time
 
 from mesocrete import preset
+from mesocrete.cli import parse_assignments
 from mesocrete.simulation import simulate, warm_up
 from mesocrete.studies import metrics
 
 
+#: Fields every run of this process takes (--set).
+COMMON: dict = {}
+
+
 def _run(name: str, **solver):
-    spec = preset(name).with_values({"loading.n_frames": 0,
+    spec = preset(name).with_values({"loading.n_frames": 0, **COMMON,
                                      **{f"solver.{k}": v for k, v in solver.items()}})
     return simulate(spec)
 
@@ -53,7 +60,7 @@ def full_curves(cell_size_mm: float) -> list[dict]:
     warm_up()
     rows = []
     for method in ("explicit", "implicit"):
-        spec = preset("C1").with_values({"geometry.cell_size_mm": cell_size_mm,
+        spec = preset("C1").with_values({"geometry.cell_size_mm": cell_size_mm, **COMMON,
                                          "solver.method": method, "loading.n_frames": 0})
         started = time.perf_counter()
         s = simulate(spec).summary
@@ -69,7 +76,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("what", choices=("agree", "full"))
     parser.add_argument("value", help="preset name (agree) or cell size in mm (full)")
+    parser.add_argument("--set", action="append", metavar="PATH=VALUE",
+                        help="a field for every run, e.g. materials.model=coupled")
     arguments = parser.parse_args()
+    COMMON.update(parse_assignments(arguments.set))
     result = (agreement(arguments.value) if arguments.what == "agree"
               else full_curves(float(arguments.value)))
     print(json.dumps(result, indent=1))

@@ -90,8 +90,12 @@ def test_play_button_from_the_keyboard(page, finished_runs):
 
 def test_clicking_the_curve_jumps_to_the_nearest_frame(page, live, finished_runs):
     open_run(page, finished_runs[0])
+    # the energy plot below the curve drawn too: the layout no longer moves under the click
+    page.wait_for_selector("#energy-plot[data-drawn-at]")
     frames = live.http.get(f"/api/simulations/{finished_runs[0]}/frames").json()["data"]
     target = len(frames) // 2
+    if target == current_frame(page):   # a jump that can be seen
+        target -= 1
     point = page.evaluate("""(k) => {
       const gd = document.getElementById('curve-plot');
       const xa = gd._fullLayout.xaxis, ya = gd._fullLayout.yaxis, box = gd.getBoundingClientRect();
@@ -102,6 +106,7 @@ def test_clicking_the_curve_jumps_to_the_nearest_frame(page, live, finished_runs
     page.mouse.click(point[0], point[1])
     wait_frame(page, target)
     assert page.locator("#frame-slider").input_value() == str(target)
+    assert current_frame(page) == target
 
 
 def test_energy_by_mechanism_is_stacked_and_meets_the_plate_work(page, live, finished_runs):
