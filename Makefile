@@ -27,6 +27,9 @@ run: $(STAMP)
 test: $(STAMP)
 	bash scripts/ensure-services.sh
 	bash scripts/ensure-chromium.sh
+	@# compile (or load) every numba kernel once into the cache, before the test processes
+	@# and the workers they start load it (a clean clone compiles for minutes)
+	$(BIN)/python -c "from mesocrete.simulation import warm_up; print(f'numba kernels ready in {warm_up():.0f} s')"
 	$(BIN)/python -m pytest -q -n $(TEST_PROCESSES) --dist loadgroup --durations=25
 
 ## Everything except the long physics runs and the browser.

@@ -140,5 +140,7 @@ def warm_up() -> float:
     Call once per process (a worker at start-up) so that no job pays for compilation.
     """
     started = time.perf_counter()
-    simulate(SpecimenSpec.model_validate(_WARM_UP_SPEC))
+    spec = SpecimenSpec.model_validate(_WARM_UP_SPEC)
+    for method in ("explicit", "implicit"):   # each method has kernels of its own
+        simulate(spec.with_values({"solver.method": method}))
     return time.perf_counter() - started

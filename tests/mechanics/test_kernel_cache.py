@@ -65,3 +65,24 @@ def test_an_edit_of_the_laws_recompiles_the_kernels(tmp_path):
 
     assert _probe(root, cache) == [-1.0, -1.0]
     assert len(list(cache.glob("kernels-*"))) == 2  # one cache per version of the sources
+
+
+WARMED = """
+import json
+from mesocrete.mechanics import implicit_kernels, kernels
+from mesocrete.simulation import warm_up
+warm_up()
+print(json.dumps({name: len(kernel.signatures) for name, kernel in (
+    ("relax", kernels.relax), ("trial_forces", implicit_kernels.trial_forces),
+    ("stiffness_values", implicit_kernels.stiffness_values),
+    ("path_work", implicit_kernels.path_work))}))
+"""
+
+
+def test_warm_up_readies_the_kernels_of_both_methods():
+    """A worker warms up once (worker/__main__.py): its first implicit job must not compile."""
+    done = subprocess.run([sys.executable, "-c", WARMED], capture_output=True, text=True,
+                          timeout=600)
+    assert done.returncode == 0, done.stderr
+    compiled = json.loads(done.stdout.strip().splitlines()[-1])
+    assert all(count >= 1 for count in compiled.values()), compiled
