@@ -67,7 +67,7 @@ def test_every_springs_dissipation_never_decreases_through_peak_and_softening(mo
 
 
 @pytest.mark.parametrize("model, method", [("paper", "explicit"), ("paper", "implicit"),
-                                           ("coupled", "explicit")])
+                                           ("coupled", "explicit"), (CAPPED, "implicit")])
 def test_the_summary_splits_what_the_springs_dissipate(model, method):
     result = simulate(_cracking_spec(model, method=method))
     split = result.summary["dissipation"]
