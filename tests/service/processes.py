@@ -158,6 +158,11 @@ class TcpProxy:
                 continue
             server.settimeout(None)
             with self._lock:
+                if self._listener is not listener:
+                    # cut while this connection was being made: it must not outlive the cut
+                    client.close()
+                    server.close()
+                    return
                 self._sockets.update((client, server))
             for source, target in ((client, server), (server, client)):
                 threading.Thread(target=self._pump, args=(source, target), daemon=True).start()

@@ -96,7 +96,8 @@ def test_archive_unreachable_when_a_worker_finishes(private_postgres_url, redis_
             os.kill(horse, signal.SIGSTOP)
             proxy.cut()
             os.kill(horse, signal.SIGCONT)
-            spooled = wait_for(lambda: list(spool_dir.glob("*.zip")), 60, "the result spooled")
+            # (the run finishes computing first: minutes when the other test process is busy)
+            spooled = wait_for(lambda: list(spool_dir.glob("*.zip")), 240, "the result spooled")
             assert [p.stem for p in spooled] == [run_id]
             seen = _status(client, run_id)
             assert seen["status"] == "running" and not _stored_once(private_postgres_url, run_id)
