@@ -25,19 +25,17 @@ from mesocrete.simulation import simulate, warm_up
 from mesocrete.studies import metrics
 
 
-#: Fields every run of this process takes (--set).
-COMMON: dict = {}
-
-
-def _run(name: str, **solver):
-    spec = preset(name).with_values({"loading.n_frames": 0, **COMMON,
+def _run(name: str, common: dict, **solver):
+    spec = preset(name).with_values({"loading.n_frames": 0, **common,
                                      **{f"solver.{k}": v for k, v in solver.items()}})
     return simulate(spec)
 
 
-def agreement(name: str) -> dict:
+def agreement(name: str, common: dict | None = None) -> dict:
+    """common: fields every run takes (--set)."""
+    common = common or {}
     warm_up()
-    reference = _run(name, tolerance=1e-6 if name == "C3" else 1e-5)
+    reference = _run(name, common, tolerance=1e-6 if name == "C3" else 1e-5)
     max_strain = reference.spec.loading.max_strain
     out = {"reference": {"wall_s": reference.summary["wall_time_s"],
                          "peak_mpa": reference.summary["peak_stress_mpa"],
@@ -46,7 +44,7 @@ def agreement(name: str) -> dict:
     for label, solver in (("explicit preset", {}), ("implicit", {"method": "implicit"}),
                           ("implicit, residual_tolerance 1e-8",
                            {"method": "implicit", "residual_tolerance": 1e-8})):
-        runs[label] = result = _run(name, **solver)
+        runs[label] = result = _run(name, common, **solver)
         out[label] = {**metrics.errors(result.curve, reference.curve, max_strain),
                       "wall_s": result.summary["wall_time_s"],
                       "explicit_fallbacks": len(result.summary.get(
@@ -56,11 +54,11 @@ def agreement(name: str) -> dict:
     return out
 
 
-def full_curves(cell_size_mm: float) -> list[dict]:
+def full_curves(cell_size_mm: float, common: dict | None = None) -> list[dict]:
     warm_up()
     rows = []
     for method in ("explicit", "implicit"):
-        spec = preset("C1").with_values({"geometry.cell_size_mm": cell_size_mm, **COMMON,
+        spec = preset("C1").with_values({"geometry.cell_size_mm": cell_size_mm, **(common or {}),
                                          "solver.method": method, "loading.n_frames": 0})
         started = time.perf_counter()
         s = simulate(spec).summary
@@ -79,9 +77,9 @@ def main() -> None:
     parser.add_argument("--set", action="append", metavar="PATH=VALUE",
                         help="a field for every run, e.g. materials.model=coupled")
     arguments = parser.parse_args()
-    COMMON.update(parse_assignments(arguments.set))
-    result = (agreement(arguments.value) if arguments.what == "agree"
-              else full_curves(float(arguments.value)))
+    common = parse_assignments(arguments.set)
+    result = (agreement(arguments.value, common) if arguments.what == "agree"
+              else full_curves(float(arguments.value), common))
     print(json.dumps(result, indent=1))
 
 

@@ -170,8 +170,8 @@ class CoupledLaw(_Model):
         description="Optional softening of the compressive cap: past its yield the "
                     "compressive force falls linearly with the plastic compression c, to "
                     "0.2 of F_c at c = this ratio × δ_cmax, and stays there (an assumed "
-                    "residual). Unset: perfectly plastic, as "
-                    "the paper's law. Above 1, so that no spring snaps back.")
+                    "residual, laws.COMPRESSIVE_RESIDUAL). Unset: perfectly plastic, as the "
+                    "paper's law. Above 1, so that no spring snaps back.")
 
     def crack_width_for(self, tensile_strength_mpa: float) -> float:
         """w_max (mm) of linear softening that dissipates G_t: 2·G_t/f_t (G_t in N/mm)."""

@@ -262,8 +262,8 @@ def compressive_yield(crushed, yield_deformation, softening):
 
 @njit(cache=True, inline="always")
 def softening_cap(dn, plastic_n, yield_deformation, softening):
-    """Return mapping of a spring compressed past its softening cap: (plastic_n after,
-    the plastic work kn·∫δ_y dc / kn, i.e. ∫δ_y dc in mm²). On the falling branch
+    """Return mapping of a spring compressed past its softening cap. Returns (plastic_n
+    after, ∫δ_y dc in mm²: the plastic work over kn). On the falling branch
     dn + c = −δ_y(c) is linear in c (slope 1 − (1 − R)/r > 0 for r > 1), then the plateau."""
     crushed_before = -plastic_n
     rate = (1.0 - COMPRESSIVE_RESIDUAL) / softening

@@ -106,7 +106,6 @@ def test_clicking_the_curve_jumps_to_the_nearest_frame(page, live, finished_runs
     page.mouse.click(point[0], point[1])
     wait_frame(page, target)
     assert page.locator("#frame-slider").input_value() == str(target)
-    assert current_frame(page) == target
 
 
 def test_energy_by_mechanism_is_stacked_and_meets_the_plate_work(page, live, finished_runs):
