@@ -7,6 +7,9 @@ WORKERS ?= 1
 ## tests stay in one (tests/conftest.py).
 TEST_PROCESSES ?= 2
 STAMP  := $(VENV)/.installed
+## One numba cache for the tests, the workers they start and `make run` (scripts/run.sh
+## uses the same default), so the kernels `make test` compiles first are the ones loaded.
+export NUMBA_CACHE_DIR ?= $(CURDIR)/data/numba-cache
 
 .PHONY: run test test-fast bench install clean
 

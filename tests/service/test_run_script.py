@@ -94,7 +94,9 @@ def test_make_run_serves_runs_a_specimen_and_stops_on_ctrl_c(tmp_path, redis_url
     started: list[int] = []
     try:
         with httpx.Client(base_url=f"http://127.0.0.1:{port}", timeout=10) as http:
-            deadline = time.monotonic() + 120
+            # The worker registers after warm_up(): seconds from the cache `make test` fills,
+            # minutes where it compiles (plain pytest on a clean clone, a busy machine).
+            deadline = time.monotonic() + 360
             while True:
                 assert script.poll() is None, (tmp_path / "run.log").read_text()
                 try:
@@ -102,7 +104,7 @@ def test_make_run_serves_runs_a_specimen_and_stops_on_ctrl_c(tmp_path, redis_url
                         break
                 except httpx.HTTPError:
                     pass
-                assert time.monotonic() < deadline, (tmp_path / "run.log").read_text()
+                assert time.monotonic() < deadline, (tmp_path / "run.log").read_text()[-3000:]
                 time.sleep(0.3)
             health = subprocess.run([str(ROOT / ".venv/bin/python"), "-m", "worker", "--healthcheck"],
                                     env=env, cwd=ROOT, timeout=30)
