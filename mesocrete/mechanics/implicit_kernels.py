@@ -63,34 +63,54 @@ def trial_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks,
         moment_b = 0.0
         for p in range(2 * e, 2 * e + 2):
             dn, ds = point_deformation(displacement, a, b, lever_a, lever_b, p, nx, ny)
-            fn, fs, trial_opening[p], trial_plastic_n[p], trial_plastic_s[p], \
-                trial_slip_total[p], trial_failed[p], trial_dissipation[p, 0], \
-                trial_dissipation[p, 1], trial_dissipation[p, 2], \
-                trial_dissipation[p, 3], trial_dissipation[p, 4] = spring_law(
-                    dn, ds, kind, kn[e], ks[e], tensile_force[e], yield_deformation[e],
-                    cohesion[e], tan_friction[e], tan_residual[e], crack_width_max[e],
-                    slip_max, opening[p], plastic_n[p], plastic_s[p], slip_total[p],
-                    failed[p])
-            if want_tangent:
-                scale = abs(dn) + abs(ds) + tensile_force[e] / kn[e] + 1e-9
-                h = TANGENT_STEP * scale
-                for column in range(2):
-                    best_diagonal = -1e300
-                    for side in (-1.0, 1.0):
-                        step_n = side * h if column == 0 else 0.0
-                        step_s = side * h if column == 1 else 0.0
-                        fn1, fs1, _, _, _, _, _, _, _, _, _, _ = spring_law(
-                            dn + step_n, ds + step_s, kind, kn[e], ks[e], tensile_force[e],
-                            yield_deformation[e], cohesion[e], tan_friction[e],
-                            tan_residual[e], crack_width_max[e], slip_max, opening[p],
-                            plastic_n[p], plastic_s[p], slip_total[p], failed[p])
-                        slope_n = (fn1 - fn) / (side * h)
-                        slope_s = (fs1 - fs) / (side * h)
-                        diagonal = slope_n if column == 0 else slope_s
-                        if diagonal > best_diagonal:
-                            best_diagonal = diagonal
-                            tangent[p, column] = slope_n
-                            tangent[p, 2 + column] = slope_s
+            # One call site of the law for the forces and the four finite-difference
+            # evaluations of the tangent: each call site is a copy of the whole law that
+            # numba compiles (about 30 s apiece); the arithmetic is the same either way.
+            fn = 0.0
+            fs = 0.0
+            h = 0.0
+            best_diagonal = -1e300
+            for evaluation in range(5 if want_tangent else 1):
+                column = (evaluation - 1) // 2
+                side = -1.0 if evaluation % 2 == 1 else 1.0
+                dn_eval = dn
+                ds_eval = ds
+                if evaluation > 0:
+                    step_n = side * h if column == 0 else 0.0
+                    step_s = side * h if column == 1 else 0.0
+                    dn_eval = dn + step_n
+                    ds_eval = ds + step_s
+                fn1, fs1, o1, pn1, ps1, st1, fl1, d0, d1, d2, d3, d4 = spring_law(
+                    dn_eval, ds_eval, kind, kn[e], ks[e], tensile_force[e],
+                    yield_deformation[e], cohesion[e], tan_friction[e], tan_residual[e],
+                    crack_width_max[e], slip_max, opening[p], plastic_n[p], plastic_s[p],
+                    slip_total[p], failed[p])
+                if evaluation == 0:
+                    fn = fn1
+                    fs = fs1
+                    trial_opening[p] = o1
+                    trial_plastic_n[p] = pn1
+                    trial_plastic_s[p] = ps1
+                    trial_slip_total[p] = st1
+                    trial_failed[p] = fl1
+                    trial_dissipation[p, 0] = d0
+                    trial_dissipation[p, 1] = d1
+                    trial_dissipation[p, 2] = d2
+                    trial_dissipation[p, 3] = d3
+                    trial_dissipation[p, 4] = d4
+                    if want_tangent:
+                        scale = abs(dn) + abs(ds) + tensile_force[e] / kn[e] + 1e-9
+                        h = TANGENT_STEP * scale
+                    continue
+                if side < 0.0:
+                    best_diagonal = -1e300      # a new column
+                slope_n = (fn1 - fn) / (side * h)
+                slope_s = (fs1 - fs) / (side * h)
+                diagonal = slope_n if column == 0 else slope_s
+                if diagonal > best_diagonal:
+                    best_diagonal = diagonal
+                    tangent[p, column] = slope_n
+                    tangent[p, 2 + column] = slope_s
             force_n[p] = fn
             force_s[p] = fs
             delta_n[p] = dn
