@@ -213,11 +213,13 @@ def spring_forces(displacement, body_a, body_b, lever_a, lever_b, normal, kn, ks
                     cohesion[e], tan_friction[e], tan_residual[e], crack_width_max[e],
                     slip_max, opening[p], plastic_n[p], plastic_s[p], slip_total[p],
                     failed[p])
-            dissipation[p, 0] += d_tension
-            dissipation[p, 1] += d_cohesion
-            dissipation[p, 2] += d_friction
-            dissipation[p, 3] += d_compression
-            dissipation[p, 4] += d_plate
+            if d_tension + d_cohesion + d_friction + d_compression + d_plate > 0.0:
+                # most steps of most springs dissipate nothing: no stores then
+                dissipation[p, 0] += d_tension
+                dissipation[p, 1] += d_cohesion
+                dissipation[p, 2] += d_friction
+                dissipation[p, 3] += d_compression
+                dissipation[p, 4] += d_plate
             spring_work[p] += work_increment(delta_n[p], delta_s[p], force_n[p], force_s[p],
                                              offset_before, dn, ds, fn, fs, plastic_n[p])
             force_n[p] = fn
