@@ -42,6 +42,8 @@ test-fast: $(STAMP)
 
 ## Benchmark table (see docs/BENCHMARKS.md).
 bench: $(STAMP)
+	bash scripts/ensure-services.sh
+	bash scripts/ensure-chromium.sh
 	$(BIN)/python -m bench
 
 clean:
