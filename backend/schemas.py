@@ -136,7 +136,10 @@ class RunPublic(RunBrief):
     spec: dict[str, Any] = Field(description="The SpecimenSpec as JSON (with its name).")
     status_history: list[StatusChange]
     estimated_cells: int
-    estimated_seconds: float
+    estimated_seconds: float = Field(
+        description="A deliberately pessimistic bound on the solver time (backend/cost.py), "
+                    "which sets job_timeout_s; runs usually take a small fraction of it "
+                    "(C1 in 0.5.0: 12 602 s against 288 s measured).")
     job_timeout_s: int
     worker_name: str | None
     wall_time_s: float | None

@@ -98,7 +98,7 @@ function renderStatus(box, run, refresh) {
       el("span", { class: "progress-text", id: "run-progress-text",
         text: `${Math.round(100 * (fraction || 0))} %` + (p && p.eta_s != null ? ` · about ${duration(p.eta_s)} left` : "") +
               (p && p.stage ? ` · ${p.stage}` : "") + (p && p.strain != null ? ` · ε = ${number(p.strain)}, σ = ${fixed(p.stress_mpa, 2)} MPa` : "") })));
-    if (run.status === "queued") parts.push(el("p", { class: "help", text: `Waiting for a worker. Estimated ${run.estimated_cells.toLocaleString()} cells, about ${duration(run.estimated_seconds)} of solver time.` }));
+    if (run.status === "queued") parts.push(el("p", { class: "help", text: `Waiting for a worker. About ${run.estimated_cells.toLocaleString()} cells; at most about ${duration(run.estimated_seconds)} of solver time (a deliberately pessimistic bound that sets the job's time limit: runs usually take a small fraction of it).` }));
     parts.push(el("button", { type: "button", class: "secondary", id: "cancel-run", text: "Cancel run",
       onclick: async (event) => { event.target.disabled = true; try { await api.cancel(run.id); } catch (e) { alert(errorText(e)); } refresh(); } }));
   }
