@@ -48,7 +48,7 @@ def estimate_cost(spec: SpecimenSpec, *, spring_updates_per_s: float,
     if loading.deliver != "modulus":
         increments += 0.25 * target / loading.min_strain_increment
     solver = spec.solver
-    if solver.method == "implicit":
+    if spec.solution_method == "implicit":
         iterations = (solver.max_newton_iterations * IMPLICIT_PASSES_PER_NEWTON
                       + 0.5 * IMPLICIT_FALLBACK_PASSES)
     else:

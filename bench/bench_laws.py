@@ -59,7 +59,8 @@ def _tiny(model: str):
     return SpecimenSpec.model_validate({
         "geometry": {"width_mm": 8.0, "height_mm": 8.0, "cell_size_mm": 2.0},
         "aggregates": {"enabled": False}, "materials": {"model": model},
-        "loading": {"deliver": "modulus", "n_frames": 1}})
+        "loading": {"deliver": "modulus", "n_frames": 1},
+        "solver": {"method": "explicit"}})   # the method timed below ('auto': implicit)
 
 
 if __name__ == "__main__":

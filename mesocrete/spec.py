@@ -360,12 +360,15 @@ class Loading(_Model):
 
 
 class Solver(_Model):
-    method: Literal["implicit", "explicit"] = Field(
-        "explicit",
+    method: Literal["auto", "implicit", "explicit"] = Field(
+        "auto",
         description="How each load increment is brought to equilibrium: 'explicit' "
-                    "(dynamic relaxation, paper §4; tolerance, damping, time_step_safety) "
-                    "or 'implicit' (experimental: Newton iteration on the sparse stiffness; "
-                    "residual_tolerance; not yet faster, see docs/BENCHMARKS.md).")
+                    "(dynamic relaxation, paper §4; tolerance, damping, time_step_safety), "
+                    "'implicit' (Newton iteration on the sparse stiffness; "
+                    "residual_tolerance) or 'auto': the one the speed-versus-error study "
+                    "recommends for the question: implicit for loading.deliver "
+                    "'modulus' (6-14x faster on 1 200-50 000 cells), explicit for 'peak' "
+                    "and 'full' and wherever only it applies (docs/SOLVER.md).")
     residual_tolerance: float = Field(
         1e-6, gt=0, le=0.1,
         description="Implicit: converged when the out-of-balance norm is below this "
@@ -562,10 +565,35 @@ class SpecimenSpec(_Model):
             raise ValueError("loading.min_strain_increment exceeds loading.strain_increment")
         return self
 
+    @property
+    def solution_method(self) -> str:
+        """The method that runs: solver.method, with 'auto' resolved by the question
+        (implicit for an elastic modulus, where it wins the speed-versus-error study at
+        every size measured; explicit for the peak and the full curve, where it does not,
+        and wherever only the explicit method applies)."""
+        method = self.solver.method
+        if method != "auto":
+            return method
+        implicit_applies = (self.loading.test != "biaxial" and self.loading.control != "cmod"
+                            and self.solver.kinematics != "large")
+        return "implicit" if self.loading.deliver == "modulus" and implicit_applies \
+            else "explicit"
+
+    def resolved(self) -> "SpecimenSpec":
+        """This spec with solver.method stated as the method that runs: what its
+        canonical JSON parses back to."""
+        if self.solver.method == self.solution_method:
+            return self
+        return self.model_copy(update={"solver": self.solver.model_copy(
+            update={"method": self.solution_method})})
+
     def canonical_json(self) -> str:
         """Sorted keys, no whitespace, the name left out (a label does not change physics);
-        the fields of HASH_NEUTRAL_DEFAULTS left out at their default."""
+        solver.method as resolved ('auto' names no method: a spec that resolves to one
+        hashes as that method stated); the fields of HASH_NEUTRAL_DEFAULTS left out at
+        their default."""
         data = self.model_dump(mode="json", exclude={"name"})
+        data["solver"]["method"] = self.solution_method
         for path, default in HASH_NEUTRAL_DEFAULTS.items():
             *parents, leaf = path.split(".")
             node = data

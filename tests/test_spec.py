@@ -191,7 +191,7 @@ def test_aggregate_strength_is_optional_and_leaves_the_hash_alone_when_unset():
     assert unset.spec_hash() == default.spec_hash()
     strong = build(materials={"aggregate_tensile_strength_mpa": 8.0})
     assert strong.spec_hash() != default.spec_hash()
-    assert SpecimenSpec.model_validate_json(strong.canonical_json()) == strong
+    assert SpecimenSpec.model_validate_json(strong.canonical_json()) == strong.resolved()
     # without a fracture energy the aggregate keeps the mortar's crack width
     assert strong.materials.aggregate_crack_width_max_mm == strong.materials.crack_width_max_mm
     energy = build(materials={"aggregate_tensile_strength_mpa": 8.0,
@@ -247,7 +247,44 @@ def test_compressive_softening_cap_is_optional_and_refuses_a_snap_back():
     capped = build(materials={"model": "coupled",
                               "coupled": {"compressive_softening_ratio": 3.0}})
     assert capped.spec_hash() != build(materials={"model": "coupled"}).spec_hash()
-    assert SpecimenSpec.model_validate_json(capped.canonical_json()) == capped
+    assert SpecimenSpec.model_validate_json(capped.canonical_json()) == capped.resolved()
     # r ≤ 1 would fall faster than the spring unloads: refused with the field's name
     with pytest.raises(ValidationError, match="compressive_softening_ratio"):
         build(materials={"model": "coupled", "coupled": {"compressive_softening_ratio": 1.0}})
+
+
+# --- solver.method 'auto': the method the speed-versus-error study recommends -------------
+
+def test_auto_method_is_implicit_for_the_modulus_and_explicit_otherwise():
+    assert SpecimenSpec().solver.method == "auto"
+    for deliver, method in (("modulus", "implicit"), ("peak", "explicit"), ("full", "explicit")):
+        assert build(loading={"deliver": deliver}).solution_method == method, deliver
+    for lab in ("DT", "BR", "TPB"):       # tension, splitting, bending
+        assert preset(lab).with_deliver("modulus").solution_method == "implicit", lab
+    # where only the explicit method applies, 'auto' never picks the implicit one
+    only_explicit = [preset("BX").with_deliver("modulus"),
+                     preset("TPB").with_values({"loading.control": "cmod",
+                                                "loading.deliver": "modulus"}),
+                     build(loading={"deliver": "modulus"}, solver={"kinematics": "large"})]
+    assert [s.solution_method for s in only_explicit] == ["explicit"] * 3
+    # a stated method is the method
+    assert build(loading={"deliver": "modulus"},
+                 solver={"method": "explicit"}).solution_method == "explicit"
+    assert build(loading={"deliver": "full"},
+                 solver={"method": "implicit"}).solution_method == "implicit"
+
+
+def test_auto_method_hashes_as_the_method_it_resolves_to():
+    for deliver in ("modulus", "peak", "full"):
+        auto = build(loading={"deliver": deliver})
+        stated = build(loading={"deliver": deliver}, solver={"method": auto.solution_method})
+        other = build(loading={"deliver": deliver}, solver={
+            "method": "explicit" if auto.solution_method == "implicit" else "implicit"})
+        assert auto.canonical_json() == stated.canonical_json()
+        assert auto.spec_hash() == stated.spec_hash() != other.spec_hash()
+        assert f'"method":"{auto.solution_method}"' in auto.canonical_json()
+        parsed = SpecimenSpec.model_validate_json(auto.canonical_json())
+        assert parsed == auto.resolved() == stated.resolved()
+    # a 'peak' or 'full' spec keeps the hash it had when 'explicit' was the default
+    # (the canonical JSON of mesocrete 0.5.0 stated "method":"explicit")
+    assert '"method":"explicit"' in preset("C2").canonical_json()

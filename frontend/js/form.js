@@ -303,7 +303,11 @@ class SpecForm {
 }
 
 // Option names of the selects where the bare value says too little.
-const OPTION_LABELS = { "spec.loading.test": TEST_LABELS };
+const OPTION_LABELS = {
+  "spec.loading.test": TEST_LABELS,
+  "spec.solver.method": { auto: "auto (implicit for the modulus, explicit otherwise)",
+                          implicit: "implicit (Newton)", explicit: "explicit (dynamic relaxation)" },
+};
 
 function deepMerge(base, override) {
   if (Array.isArray(override) || typeof override !== "object" || override === null) return override === undefined ? base : override;

@@ -169,7 +169,7 @@ def _solve(mesh, network, spec, on_progress) -> SolveOutput:
     solver, loading = spec.solver, spec.loading
     state = SolverState.zeros(network)
     explicit: ExplicitMethod | None = None
-    if solver.method == "implicit":
+    if spec.solution_method == "implicit":
         method = ImplicitMethod(network, spec, state)
     else:
         method = explicit = ExplicitMethod(network, spec, state)
@@ -303,7 +303,7 @@ def _solve(mesh, network, spec, on_progress) -> SolveOutput:
         warnings.append(f"{len(counters.explicit_fallbacks)} increments were settled by the "
                         "explicit method (the implicit iteration did not converge)")
     stats = {}
-    if solver.method == "implicit":
+    if spec.solution_method == "implicit":
         stats = {"newton_iterations": counters.newton_iterations,
                  "linear_iterations": counters.linear_iterations,
                  "factorizations": counters.factorizations,
@@ -314,7 +314,7 @@ def _solve(mesh, network, spec, on_progress) -> SolveOutput:
                        loop_time_s=loop_time,
                        timestep=explicit.timestep if explicit is not None else None,
                        unconverged_increments=counters.unconverged, warnings=warnings,
-                       method=solver.method, solver_stats=stats)
+                       method=spec.solution_method, solver_stats=stats)
 
 
 class _Measures:

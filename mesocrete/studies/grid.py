@@ -180,7 +180,7 @@ METHOD_TOLERANCE_FACTOR = 0.01
 def method_points(base: SpecimenSpec) -> list[StudyPoint]:
     """The other solution method at the spec's settings and with its tolerance tighter.
     The solver reference is always explicit (its finest settings)."""
-    other = "implicit" if base.solver.method == "explicit" else "explicit"
+    other = "implicit" if base.solution_method == "explicit" else "explicit"
     field_name = "residual_tolerance" if other == "implicit" else "tolerance"
     as_is = base.with_values({"solver.method": other})
     tighter = as_is.with_values({f"solver.{field_name}": as_is.value(f"solver.{field_name}")

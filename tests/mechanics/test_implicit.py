@@ -97,3 +97,19 @@ def test_implicit_and_explicit_agree_on_a_cracking_specimen():
     fallbacks = implicit["explicit_fallback_increments"]
     assert all(0 <= index < implicit["n_increments"] for index in fallbacks)
     assert (len(fallbacks) > 0) == any("explicit method" in w for w in implicit["warnings"])
+
+
+def test_auto_solves_the_modulus_implicitly_and_agrees_with_the_explicit_method():
+    """solver.method 'auto' (the default): implicit for 'modulus' (docs/SOLVER.md), the
+    same modulus as the explicit method, and the run's hash is the implicit spec's."""
+    spec = small_spec(aggregates=True, loading={"deliver": "modulus"},
+                      plates={"restraint": "friction"})
+    assert spec.solver.method == "auto"
+    auto = simulate(spec).summary
+    explicit = simulate(spec.with_values({"solver.method": "explicit"})).summary
+    assert (auto["method"], explicit["method"]) == ("implicit", "explicit")
+    assert "newton_iterations" in auto and "newton_iterations" not in explicit
+    assert auto["initial_modulus_mpa"] == pytest.approx(explicit["initial_modulus_mpa"],
+                                                        rel=2e-3)
+    assert auto["spec_hash"] == spec.with_values({"solver.method": "implicit"}).spec_hash()
+    assert simulate(spec.with_deliver("peak")).summary["method"] == "explicit"

@@ -216,7 +216,9 @@ def test_spring_forces_have_no_net_moment(elastic_network):
 # --- (c) and (e) full runs ---------------------------------------------------------------
 
 def _run(kinematics, **loading):
-    spec = small_spec(aggregates=True, solver={"kinematics": kinematics}, loading=loading)
+    # the explicit method stated: 'auto' would solve a small-kinematics modulus implicitly
+    spec = small_spec(aggregates=True, solver={"kinematics": kinematics, "method": "explicit"},
+                      loading=loading)
     return simulate(spec).summary
 
 
@@ -251,8 +253,8 @@ def test_small_is_the_default_and_keeps_the_hash():
     large = default.with_values({"solver.kinematics": "large"})
     assert '"kinematics":"large"' in large.canonical_json()
     assert large.spec_hash() != default.spec_hash()
-    assert SpecimenSpec.model_validate_json(large.canonical_json()) == large
-    assert SpecimenSpec.model_validate_json(default.canonical_json()) == default
+    assert SpecimenSpec.model_validate_json(large.canonical_json()) == large.resolved()
+    assert SpecimenSpec.model_validate_json(default.canonical_json()) == default.resolved()
 
 
 def test_large_kinematics_is_refused_with_the_implicit_method():

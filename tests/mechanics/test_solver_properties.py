@@ -81,7 +81,9 @@ def test_macroscopic_elastic_constants_of_a_mortar_lattice():
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["C1", "C2", "C3", "C4", "C5"])
 def test_default_time_step_is_stable_on_the_paper_specimens(name):
-    result = simulate(preset(name).with_deliver("modulus"))
+    # the explicit method stated: its time step is what is checked ('auto' would be implicit)
+    result = simulate(preset(name).with_values({"loading.deliver": "modulus",
+                                                "solver.method": "explicit"}))
     curve = result.curve
     assert np.all(np.isfinite(curve["stress_mpa"]))
     assert result.summary["energy_balance_error"] < 0.01

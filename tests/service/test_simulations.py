@@ -397,3 +397,13 @@ def test_both_solution_methods_through_the_service(service):
     # the same specimen to the peak: both methods find the same strength
     assert summaries["implicit"]["peak_stress_mpa"] == pytest.approx(
         summaries["explicit"]["peak_stress_mpa"], rel=0.02)
+    # 'auto' (no method given) for a modulus: the implicit method runs, and submitting it
+    # with the method stated finds the same archive entry
+    modulus = {**spec, "loading": {**spec["loading"], "deliver": "modulus"}}
+    auto = submit(client, modulus)
+    service.burst()
+    run = client.get(auto["url"]).json()
+    assert run["summary"]["method"] == "implicit"
+    assert run["spec"]["solver"]["method"] == "implicit"
+    stated = submit(client, {**modulus, "solver": {"method": "implicit"}})
+    assert stated["id"] == auto["id"] and stated["cached"]

@@ -169,8 +169,10 @@ def _solved(name: str, started: float, curve: dict, summary: dict, n_cells: int,
         message=f"{len(curve['strain'])} increments, peak {peak(curve)[0]:.2f} MPa")
 
 
-#: The solution method the cases run with (None: each spec's own, the default explicit).
-_METHOD: list[str | None] = [None]
+#: The solution method the cases run with: explicit unless solution_method() says otherwise
+#: (stated, not 'auto': the expected outcomes of the 'modulus' cases are the explicit
+#: method's, and 'auto' would give them to the implicit one).
+_METHOD: list[str] = ["explicit"]
 
 #: Cases about the explicit method's time step, which the implicit method does not use.
 EXPLICIT_ONLY = ("tiny-cells-real-mass", "unstable-time-step", "time-step-at-limit")
@@ -183,11 +185,11 @@ def solution_method(method: str):
     try:
         yield
     finally:
-        _METHOD[0] = None
+        _METHOD[0] = "explicit"
 
 
 def _with_method(spec: SpecimenSpec) -> SpecimenSpec:
-    return spec if _METHOD[0] is None else spec.with_values({"solver.method": _METHOD[0]})
+    return spec.with_values({"solver.method": _METHOD[0]})
 
 
 def simulate_case(name: str, spec: SpecimenSpec) -> CaseOutcome:

@@ -9,8 +9,10 @@ from mesocrete.simulation import simulate
 from mesocrete.spec import SpecimenSpec
 from mesocrete.studies import metrics
 
+#: One method stated for every delivery ('auto' would solve the 'modulus' run implicitly).
 TINY = {"geometry": {"width_mm": 8.0, "height_mm": 16.0, "cell_size_mm": 2.0, "seed": 1},
-        "aggregates": {"enabled": False}, "loading": {"n_frames": 0}}
+        "aggregates": {"enabled": False}, "loading": {"n_frames": 0},
+        "solver": {"method": "explicit"}}
 
 
 def _spec(deliver: str) -> SpecimenSpec:
