@@ -74,3 +74,44 @@ def scaling_rows(cell_sizes) -> list[Row]:
                            f"{wall:.1f} s); {summary['steps']} spring passes; ratio vs "
                            "explicit, same run"))
     return out
+
+
+def full_scaling_rows(cell_sizes) -> list[Row]:
+    """Full curves of the C1 geometry at each cell size, both methods, one run each (a
+    full curve at 2 mm takes minutes): the cost of a whole run against the cell count.
+    Not part of `make bench` (too long for it); run as
+
+        .venv/bin/python -m bench.bench_methods full-scaling 4.0 2.0
+    """
+    warm_up()
+    out = []
+    for size in cell_sizes:
+        baseline = None
+        for method in ("explicit", "implicit"):
+            spec = preset("C1").with_values({"geometry.cell_size_mm": size,
+                                             "loading.n_frames": 0, "solver.method": method})
+            summary = simulate(spec).summary
+            solve = summary["solve_time_s"]
+            baseline = solve if method == "explicit" else baseline
+            note = (f"{summary['n_increments']} increments, {summary['steps']} spring passes, "
+                    f"peak {summary['peak_stress_mpa']:.3f} MPa at "
+                    f"{summary['strain_at_peak']:.6f}")
+            if method == "implicit":
+                note += (f"; Newton {summary['newton_iterations']}, linear "
+                         f"{summary['linear_iterations']}, explicit fallbacks "
+                         f"{len(summary['explicit_fallback_increments'])}")
+            out.append(Row("methods", f"C1 full curve, {summary['n_cells']} cells, {method}",
+                           solve, "s", solve / baseline,
+                           note + "; one run; ratio vs explicit, same run"))
+    return out
+
+
+if __name__ == "__main__":
+    import sys
+
+    from bench.table import machine, markdown
+
+    if sys.argv[1:2] != ["full-scaling"]:
+        sys.exit("usage: python -m bench.bench_methods full-scaling CELL_MM [CELL_MM ...]")
+    print(machine())
+    print(markdown(full_scaling_rows([float(a) for a in sys.argv[2:]] or [4.0, 2.0])))
