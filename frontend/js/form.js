@@ -218,7 +218,9 @@ class SpecForm {
     if (method) {
       const implicit = [...method.input.options].find((o) => o.value === "implicit");
       if (implicit) implicit.disabled = test === "biaxial";
-      if (test === "biaxial" && method.input.value === "implicit") method.input.value = "explicit";
+      if (test === "biaxial" && method.input.value === "implicit") method.input.value = "auto";
+      const auto = [...method.input.options].find((o) => o.value === "auto");
+      if (auto) auto.textContent = `auto: ${this.autoMethod(test)} for this spec`;
     }
     // The test's defaults as placeholders of its empty fields.
     const geometry = testGeometry(test, { width_mm: width && width.input.value, height_mm: height && height.input.value });
@@ -229,6 +231,18 @@ class SpecForm {
       if (field) field.input.placeholder = Number.isFinite(value) ? `${number(value)} by default` : "the test's default";
     }
     return test;
+  }
+
+  // The method solver.method 'auto' runs for the fields as they stand (the server's
+  // SpecimenSpec.solution_method): implicit for the modulus where the implicit method applies.
+  autoMethod(test) {
+    const shown = (path, fallback) => {
+      const field = this.fields.get(path);
+      return field && !field.row.hidden ? field.input.value : fallback;
+    };
+    const applies = test !== "biaxial" && shown("spec.loading.control", "displacement") !== "cmod"
+      && shown("spec.solver.kinematics", "small") !== "large";
+    return applies && shown("spec.loading.deliver", "full") === "modulus" ? "implicit" : "explicit";
   }
 
   // Fill every field from a (partial) spec; missing values take the schema defaults.
@@ -305,6 +319,7 @@ class SpecForm {
 // Option names of the selects where the bare value says too little.
 const OPTION_LABELS = {
   "spec.loading.test": TEST_LABELS,
+  // 'auto' is relabelled with the method it resolves to (SpecForm.autoMethod).
   "spec.solver.method": { auto: "auto (implicit for the modulus, explicit otherwise)",
                           implicit: "implicit (Newton)", explicit: "explicit (dynamic relaxation)" },
 };

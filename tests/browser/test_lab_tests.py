@@ -56,6 +56,32 @@ def test_the_form_shows_each_tests_fields(page, live):
         implicit = field(page, "solver.method").locator('option[value="implicit"]')
         assert implicit.is_disabled() == (test == "biaxial")
 
+    # 'auto' says which method it will run: implicit only for the modulus of a test the
+    # implicit method solves (the server's SpecimenSpec.solution_method); biaxial takes a
+    # stated 'implicit' back to 'auto'.
+    method = field(page, "solver.method")
+
+    def auto_label() -> str:
+        return method.locator('option[value="auto"]').inner_text()
+
+    choose_test(page, "compression")
+    field(page, "loading.deliver").select_option("modulus")
+    assert auto_label() == "auto: implicit for this spec"
+    field(page, "solver.kinematics").select_option("large")
+    assert auto_label() == "auto: explicit for this spec"
+    field(page, "solver.kinematics").select_option("small")
+    choose_test(page, "bending")
+    field(page, "loading.control").select_option("cmod")
+    assert auto_label() == "auto: explicit for this spec"
+    field(page, "loading.control").select_option("displacement")
+    assert auto_label() == "auto: implicit for this spec"
+    method.select_option("implicit")
+    choose_test(page, "biaxial")
+    assert method.input_value() == "auto" and auto_label() == "auto: explicit for this spec"
+    field(page, "loading.deliver").select_option("full")
+    choose_test(page, "compression")
+    assert auto_label() == "auto: explicit for this spec"
+
     # Tension glues its plates; leaving it gives the restraint back.
     choose_test(page, "tension")
     assert field(page, "plates.restraint").input_value() == "bonded"
