@@ -29,6 +29,12 @@ def _spec(name: str, deliver: str, method: str) -> SpecimenSpec:
     return preset(name).with_values({"loading.deliver": deliver, "solver.method": method})
 
 
+def _implicit_work(summary: dict) -> str:
+    return (f"; Newton {summary['newton_iterations']}, linear {summary['linear_iterations']}, "
+            f"factorizations {summary['factorizations']}, cuts {summary['increment_cuts']}, "
+            f"explicit fallbacks {len(summary['explicit_fallback_increments'])}")
+
+
 def rows(quick: bool = False, repeats: int = 3) -> list[Row]:
     warm_up()
     out = []
@@ -45,64 +51,39 @@ def rows(quick: bool = False, repeats: int = 3) -> list[Row]:
             note = (f"peak {summary['peak_stress_mpa']:.3f} MPa at "
                     f"{summary['strain_at_peak']:.6f}; {summary['steps']} spring passes")
             if method == "implicit":
-                note += (f"; Newton {summary['newton_iterations']}, linear "
-                         f"{summary['linear_iterations']}, factorizations "
-                         f"{summary['factorizations']}, cuts {summary['increment_cuts']}, "
-                         f"explicit fallbacks {len(summary['explicit_fallback_increments'])}")
+                note += _implicit_work(summary)
             out.append(Row("methods", f"{label}, {method}", wall, "s", wall / baseline,
                            note + f"; median of {len(times)}; ratio vs explicit, same run"))
     out.extend(scaling_rows(SCALING_CELL_SIZES_MM[:2] if quick else SCALING_CELL_SIZES_MM))
     return out
 
 
-def scaling_rows(cell_sizes) -> list[Row]:
+def scaling_rows(cell_sizes, deliver: str = "modulus") -> list[Row]:
+    """The C1 geometry at each cell size with both methods, one run each: the elastic
+    stage ('modulus', in `make bench`) or the full curve ('full': minutes at 2 mm, so not
+    in `make bench`; `python -m bench.bench_methods full-scaling 4.0 2.0`)."""
+    stage = "elastic stage" if deliver == "modulus" else "full curve"
     out = []
     for size in cell_sizes:
         baseline = None
         for method in ("explicit", "implicit"):
             spec = preset("C1").with_values({"geometry.cell_size_mm": size,
-                                             "loading.deliver": "modulus",
+                                             "loading.deliver": deliver,
                                              "loading.n_frames": 0, "solver.method": method})
             started = time.perf_counter()
             summary = simulate(spec).summary
             wall = time.perf_counter() - started
             solve = summary["solve_time_s"]
             baseline = solve if method == "explicit" else baseline
-            out.append(Row("methods", f"C1 elastic stage, {summary['n_cells']} cells, {method}",
-                           solve, "s", solve / baseline,
-                           f"solve time of {summary['n_increments']} increments (whole run "
-                           f"{wall:.1f} s); {summary['steps']} spring passes; ratio vs "
-                           "explicit, same run"))
-    return out
-
-
-def full_scaling_rows(cell_sizes) -> list[Row]:
-    """Full curves of the C1 geometry at each cell size, both methods, one run each (a
-    full curve at 2 mm takes minutes): the cost of a whole run against the cell count.
-    Not part of `make bench` (too long for it); run as
-
-        .venv/bin/python -m bench.bench_methods full-scaling 4.0 2.0
-    """
-    warm_up()
-    out = []
-    for size in cell_sizes:
-        baseline = None
-        for method in ("explicit", "implicit"):
-            spec = preset("C1").with_values({"geometry.cell_size_mm": size,
-                                             "loading.n_frames": 0, "solver.method": method})
-            summary = simulate(spec).summary
-            solve = summary["solve_time_s"]
-            baseline = solve if method == "explicit" else baseline
-            note = (f"{summary['n_increments']} increments, {summary['steps']} spring passes, "
-                    f"peak {summary['peak_stress_mpa']:.3f} MPa at "
-                    f"{summary['strain_at_peak']:.6f}")
-            if method == "implicit":
-                note += (f"; Newton {summary['newton_iterations']}, linear "
-                         f"{summary['linear_iterations']}, explicit fallbacks "
-                         f"{len(summary['explicit_fallback_increments'])}")
-            out.append(Row("methods", f"C1 full curve, {summary['n_cells']} cells, {method}",
-                           solve, "s", solve / baseline,
-                           note + "; one run; ratio vs explicit, same run"))
+            note = (f"solve time of {summary['n_increments']} increments (whole run "
+                    f"{wall:.1f} s); {summary['steps']} spring passes")
+            if deliver != "modulus":
+                note += (f"; peak {summary['peak_stress_mpa']:.3f} MPa at "
+                         f"{summary['strain_at_peak']:.6f}")
+                if method == "implicit":
+                    note += _implicit_work(summary)
+            out.append(Row("methods", f"C1 {stage}, {summary['n_cells']} cells, {method}",
+                           solve, "s", solve / baseline, note + "; ratio vs explicit, same run"))
     return out
 
 
@@ -113,5 +94,6 @@ if __name__ == "__main__":
 
     if sys.argv[1:2] != ["full-scaling"]:
         sys.exit("usage: python -m bench.bench_methods full-scaling CELL_MM [CELL_MM ...]")
+    warm_up()
     print(machine())
-    print(markdown(full_scaling_rows([float(a) for a in sys.argv[2:]] or [4.0, 2.0])))
+    print(markdown(scaling_rows([float(a) for a in sys.argv[2:]] or [4.0, 2.0], "full")))

@@ -367,7 +367,7 @@ class Solver(_Model):
                     "'implicit' (Newton iteration on the sparse stiffness; "
                     "residual_tolerance) or 'auto': the one the speed-versus-error study "
                     "recommends for the question: implicit for loading.deliver "
-                    "'modulus' (6-14x faster on 1 200-50 000 cells), explicit for 'peak' "
+                    "'modulus' (5-14x faster on 1 200-50 000 cells), explicit for 'peak' "
                     "and 'full' and wherever only it applies (docs/SOLVER.md).")
     residual_tolerance: float = Field(
         1e-6, gt=0, le=0.1,
@@ -534,23 +534,11 @@ class SpecimenSpec(_Model):
             if g.bearing_width_mm > 0.5 * g.span_mm:
                 raise ValueError(f"geometry.bearing_width_mm ({g.bearing_width_mm:g} mm) "
                                  f"must be at most half the span ({g.span_mm:g} mm)")
-        if self.loading.control == "cmod":
-            if test != "bending":
-                raise ValueError("loading.control 'cmod' is used only by the bending test, "
-                                 f"not by '{test}'")
-            if self.solver.method == "implicit":
-                raise ValueError("CMOD control moves the loading head as a servo inside the "
-                                 "relaxation, which only the explicit method has: use "
-                                 "solver.method 'explicit'")
-        if self.solver.kinematics == "large" and self.solver.method == "implicit":
-            raise ValueError("solver.kinematics 'large' needs the explicit method: the "
-                             "implicit method's Newton tangent has no geometric stiffness "
-                             "(it is the small-displacement one); use solver.method "
-                             "'explicit'")
-        if test == "biaxial" and self.solver.method == "implicit":
-            raise ValueError("the biaxial test holds its lateral stress with a "
-                             "stress-controlled plate, which only the explicit method "
-                             "supports: use solver.method 'explicit'")
+        if self.loading.control == "cmod" and test != "bending":
+            raise ValueError("loading.control 'cmod' is used only by the bending test, "
+                             f"not by '{test}'")
+        if self.solver.method == "implicit" and (reason := self._explicit_only()):
+            raise ValueError(reason)
         return self
 
     @model_validator(mode="after")
@@ -565,6 +553,21 @@ class SpecimenSpec(_Model):
             raise ValueError("loading.min_strain_increment exceeds loading.strain_increment")
         return self
 
+    def _explicit_only(self) -> str | None:
+        """Why only the explicit method can solve this spec (None: both can)."""
+        if self.loading.control == "cmod":
+            return ("CMOD control moves the loading head as a servo inside the relaxation, "
+                    "which only the explicit method has: use solver.method 'explicit'")
+        if self.solver.kinematics == "large":
+            return ("solver.kinematics 'large' needs the explicit method: the implicit "
+                    "method's Newton tangent has no geometric stiffness (it is the "
+                    "small-displacement one); use solver.method 'explicit'")
+        if self.loading.test == "biaxial":
+            return ("the biaxial test holds its lateral stress with a stress-controlled "
+                    "plate, which only the explicit method supports: use solver.method "
+                    "'explicit'")
+        return None
+
     @property
     def solution_method(self) -> str:
         """The method that runs: solver.method, with 'auto' resolved by the question
@@ -574,10 +577,8 @@ class SpecimenSpec(_Model):
         method = self.solver.method
         if method != "auto":
             return method
-        implicit_applies = (self.loading.test != "biaxial" and self.loading.control != "cmod"
-                            and self.solver.kinematics != "large")
-        return "implicit" if self.loading.deliver == "modulus" and implicit_applies \
-            else "explicit"
+        return ("implicit" if self.loading.deliver == "modulus" and not self._explicit_only()
+                else "explicit")
 
     def resolved(self) -> "SpecimenSpec":
         """This spec with solver.method stated as the method that runs: what its
@@ -592,8 +593,7 @@ class SpecimenSpec(_Model):
         solver.method as resolved ('auto' names no method: a spec that resolves to one
         hashes as that method stated); the fields of HASH_NEUTRAL_DEFAULTS left out at
         their default."""
-        data = self.model_dump(mode="json", exclude={"name"})
-        data["solver"]["method"] = self.solution_method
+        data = self.resolved().model_dump(mode="json", exclude={"name"})
         for path, default in HASH_NEUTRAL_DEFAULTS.items():
             *parents, leaf = path.split(".")
             node = data

@@ -303,7 +303,7 @@ def _solve(mesh, network, spec, on_progress) -> SolveOutput:
         warnings.append(f"{len(counters.explicit_fallbacks)} increments were settled by the "
                         "explicit method (the implicit iteration did not converge)")
     stats = {}
-    if spec.solution_method == "implicit":
+    if method.name == "implicit":
         stats = {"newton_iterations": counters.newton_iterations,
                  "linear_iterations": counters.linear_iterations,
                  "factorizations": counters.factorizations,
@@ -314,7 +314,7 @@ def _solve(mesh, network, spec, on_progress) -> SolveOutput:
                        loop_time_s=loop_time,
                        timestep=explicit.timestep if explicit is not None else None,
                        unconverged_increments=counters.unconverged, warnings=warnings,
-                       method=spec.solution_method, solver_stats=stats)
+                       method=method.name, solver_stats=stats)
 
 
 class _Measures:
