@@ -58,10 +58,11 @@ def rows(quick: bool = False, repeats: int = 3) -> list[Row]:
     return out
 
 
-def scaling_rows(cell_sizes, deliver: str = "modulus") -> list[Row]:
+def scaling_rows(cell_sizes, deliver: str = "modulus", on_row=None) -> list[Row]:
     """The C1 geometry at each cell size with both methods, one run each: the elastic
     stage ('modulus', in `make bench`) or the full curve ('full': minutes at 2 mm, so not
-    in `make bench`; `python -m bench.bench_methods full-scaling 4.0 2.0`)."""
+    in `make bench`; `python -m bench.bench_methods full-scaling 4.0 2.0`). on_row(row)
+    is called as each run ends (a 1 mm full curve takes most of an hour)."""
     stage = "elastic stage" if deliver == "modulus" else "full curve"
     out = []
     for size in cell_sizes:
@@ -84,6 +85,8 @@ def scaling_rows(cell_sizes, deliver: str = "modulus") -> list[Row]:
                     note += _implicit_work(summary)
             out.append(Row("methods", f"C1 {stage}, {summary['n_cells']} cells, {method}",
                            solve, "s", solve / baseline, note + "; ratio vs explicit, same run"))
+            if on_row is not None:
+                on_row(out[-1])
     return out
 
 
@@ -95,5 +98,7 @@ if __name__ == "__main__":
     if sys.argv[1:2] != ["full-scaling"]:
         sys.exit("usage: python -m bench.bench_methods full-scaling CELL_MM [CELL_MM ...]")
     warm_up()
-    print(machine())
-    print(markdown(scaling_rows([float(a) for a in sys.argv[2:]] or [4.0, 2.0], "full")))
+    print(machine(), flush=True)
+    sizes = [float(a) for a in sys.argv[2:]] or [4.0, 2.0]
+    rows = scaling_rows(sizes, "full", on_row=lambda row: print(markdown([row]), flush=True))
+    print(markdown(rows))
