@@ -100,5 +100,5 @@ if __name__ == "__main__":
     warm_up()
     print(machine(), flush=True)
     sizes = [float(a) for a in sys.argv[2:]] or [4.0, 2.0]
-    rows = scaling_rows(sizes, "full", on_row=lambda row: print(markdown([row]), flush=True))
-    print(markdown(rows))
+    measured = scaling_rows(sizes, "full", on_row=lambda row: print(markdown([row]), flush=True))
+    print(markdown(measured))
