@@ -166,6 +166,31 @@ class RunSubmitted(BaseModel):
     summary: dict[str, Any] | None = None
 
 
+class RunPreview(BaseModel):
+    """Answer to POST /api/simulations/preview: what submitting this body would do, with
+    nothing archived or queued."""
+
+    spec: dict[str, Any] = Field(
+        description="The spec as it would be archived: every default filled in and "
+                    "solver.method stated as the method that runs.")
+    solution_method: Literal["explicit", "implicit"] = Field(
+        description="The solution method that would run (solver.method 'auto' resolved "
+                    "by the question the run delivers).")
+    spec_hash: str
+    version: str
+    estimated_cells: int
+    estimated_seconds: float = Field(
+        description="Solver time the service estimates (deliberately pessimistic: it sets "
+                    "the job timeout).")
+    job_timeout_s: int
+    refused: str | None = Field(
+        None, description="Why a submission would be refused by the cost limit (null: it "
+                          "would be accepted, within the caller's active-run limit).")
+    archived_run: str | None = Field(
+        None, description="URL of the archived identical run (same spec hash and solver "
+                          "version) that a submission would return instead of a new run.")
+
+
 class PresetPublic(BaseModel):
     name: str
     test: str = Field(description="The lab test (loading.test): compression, tension, "

@@ -28,7 +28,7 @@ from backend.api.batching import Coalesced
 from backend.api.presenters import run_url
 from backend.api.runviews import RunViews
 from backend.core.config import Settings
-from backend.cost import estimate_cost
+from backend.cost import CostEstimate, estimate_cost
 from backend.jobqueue import enqueue_runs
 from backend.schemas import RunSubmitted
 from mesocrete.spec import SpecimenSpec, hash_canonical
@@ -67,6 +67,23 @@ class Outcome:
     run: crud.NewRun | None = None
 
 
+def run_cost(spec: SpecimenSpec, settings: Settings) -> CostEstimate:
+    """The cost estimate the service records and times the job out by."""
+    return estimate_cost(spec, spring_updates_per_s=settings.spring_updates_per_s,
+                         timeout_min_s=settings.job_timeout_min_s,
+                         timeout_max_s=settings.job_timeout_max_s)
+
+
+def cost_refusal(cost: CostEstimate, settings: Settings) -> TooCostly | None:
+    """Why a run of this cost is refused (None: it is within the limit)."""
+    if cost.seconds <= settings.max_estimated_seconds:
+        return None
+    return TooCostly(
+        f"the run is estimated at {cost.seconds:.3g} s of solver time "
+        f"({cost.cells} cells); the limit is {settings.max_estimated_seconds:.3g} s: "
+        "use coarser cells, a smaller specimen or fewer load increments")
+
+
 def archive_and_enqueue(session: Session, *, queue: Queue, settings: Settings,
                         submissions: Sequence[Submission],
                         study: dict[str, Any] | None = None) -> list[Outcome]:
@@ -90,16 +107,9 @@ def archive_and_enqueue(session: Session, *, queue: Queue, settings: Settings,
                                         cached=True, spec_hash=spec_hash, version=version,
                                         summary=hit.summary))
             continue
-        cost = estimate_cost(submission.spec, spring_updates_per_s=settings.spring_updates_per_s,
-                             timeout_min_s=settings.job_timeout_min_s,
-                             timeout_max_s=settings.job_timeout_max_s)
-        refusal: SubmissionRefused | None = None
-        if cost.seconds > settings.max_estimated_seconds:
-            refusal = TooCostly(
-                f"the run is estimated at {cost.seconds:.3g} s of solver time "
-                f"({cost.cells} cells); the limit is {settings.max_estimated_seconds:.3g} s: "
-                "use coarser cells, a smaller specimen or fewer load increments")
-        elif limit and active.get(submission.client, 0) >= limit:
+        cost = run_cost(submission.spec, settings)
+        refusal: SubmissionRefused | None = cost_refusal(cost, settings)
+        if refusal is None and limit and active.get(submission.client, 0) >= limit:
             refusal = ActiveRunLimit(
                 f"This client already has {limit} queued or running runs; "
                 "wait for them or cancel some")

@@ -120,6 +120,8 @@ export const api = {
   presets: () => request("/api/presets"),
   preset: (name) => request(`/api/presets/${encodeURIComponent(name)}`),
   submit: (body) => postJson("/api/simulations", body),
+  // What submitting `body` would do (method, cost, archived twin), with nothing queued.
+  preview: (body) => postJson("/api/simulations/preview", body),
   runs: (params = {}) => request(`/api/simulations${query(params)}`),
   run: (id) => request(`/api/simulations/${encodeURIComponent(id)}`),
   cancel: (id) => request(`/api/simulations/${encodeURIComponent(id)}/cancel`, { method: "POST" }),

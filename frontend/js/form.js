@@ -219,8 +219,6 @@ class SpecForm {
       const implicit = [...method.input.options].find((o) => o.value === "implicit");
       if (implicit) implicit.disabled = test === "biaxial";
       if (test === "biaxial" && method.input.value === "implicit") method.input.value = "auto";
-      const auto = [...method.input.options].find((o) => o.value === "auto");
-      if (auto) auto.textContent = `auto: ${this.autoMethod(test)} for this spec`;
     }
     // The test's defaults as placeholders of its empty fields.
     const geometry = testGeometry(test, { width_mm: width && width.input.value, height_mm: height && height.input.value });
@@ -233,16 +231,12 @@ class SpecForm {
     return test;
   }
 
-  // The method solver.method 'auto' runs for the fields as they stand (the server's
-  // SpecimenSpec.solution_method): implicit for the modulus where the implicit method applies.
-  autoMethod(test) {
-    const shown = (path, fallback) => {
-      const field = this.fields.get(path);
-      return field && !field.row.hidden ? field.input.value : fallback;
-    };
-    const applies = test !== "biaxial" && shown("spec.loading.control", "displacement") !== "cmod"
-      && shown("spec.solver.kinematics", "small") !== "large";
-    return applies && shown("spec.loading.deliver", "full") === "modulus" ? "implicit" : "explicit";
+  // Label 'auto' with the method it runs for the spec as it stands, as the server's
+  // preview resolved it (null: not known, e.g. while the spec is invalid).
+  showAutoMethod(method) {
+    const field = this.fields.get("spec.solver.method");
+    const auto = field && [...field.input.options].find((o) => o.value === "auto");
+    if (auto) auto.textContent = method ? `auto: ${method} for this spec` : OPTION_LABELS["spec.solver.method"].auto;
   }
 
   // Fill every field from a (partial) spec; missing values take the schema defaults.
@@ -319,7 +313,7 @@ class SpecForm {
 // Option names of the selects where the bare value says too little.
 const OPTION_LABELS = {
   "spec.loading.test": TEST_LABELS,
-  // 'auto' is relabelled with the method it resolves to (SpecForm.autoMethod).
+  // 'auto' is relabelled with the method it resolves to (SpecForm.showAutoMethod).
   "spec.solver.method": { auto: "auto (implicit for the modulus, explicit otherwise)",
                           implicit: "implicit (Newton)", explicit: "explicit (dynamic relaxation)" },
 };
@@ -378,6 +372,8 @@ export async function mount(container, { params }) {
   const submit = el("button", { type: "submit", class: "primary", id: "submit", text: "Submit simulation" });
   const sketch = el("div", { class: "sketch", id: "sketch" });
   const sketchNote = el("p", { class: "sketch-caption", id: "sketch-caption" });
+  // What the server makes of the spec as it stands (POST /api/simulations/preview).
+  const previewNote = el("p", { class: "status-line", id: "preview", "aria-live": "polite" });
 
   const htmlForm = el("form", { class: "spec-form", novalidate: true, "aria-label": "Specimen specification" },
     el("fieldset", { class: "group start" }, el("legend", { text: "Start from" }),
@@ -396,7 +392,7 @@ export async function mount(container, { params }) {
         seedsError)),
     form.render(),
     topError,
-    el("div", { class: "actions" }, submit));
+    el("div", { class: "actions" }, submit, previewNote));
 
   container.append(el("div", { class: "form-layout" }, htmlForm,
     el("aside", { class: "sketch-panel", "aria-label": "Geometry sketch" },
@@ -414,7 +410,41 @@ export async function mount(container, { params }) {
     }
     sketchNote.textContent = parts.join(" · ");
     sketchNote.classList.toggle("warning", Boolean(info.tooLarge));
+    schedulePreview(spec);
   };
+
+  // Ask the server what a submission would do, a moment after the last change; only the
+  // answer to the latest spec is shown.
+  let previewTimer = null, previewSeq = 0;
+  function schedulePreview(spec) {
+    clearTimeout(previewTimer);
+    const seq = ++previewSeq;
+    previewTimer = setTimeout(async () => {
+      let answer = null;
+      try { answer = await api.preview({ spec }); } catch (error) { answer = { error }; }
+      if (seq !== previewSeq || !container.isConnected) return;
+      showPreview(answer);
+    }, 250);
+  }
+  function showPreview(answer) {
+    form.showAutoMethod(answer.error ? null : answer.solution_method);
+    previewNote.classList.toggle("warning", Boolean(answer.refused));
+    if (answer.error) {
+      // an invalid spec mid-edit: the first reason here, each on its field once submitted
+      const { error } = answer;
+      const first = error instanceof ApiError && error.status === 422 && Array.isArray(error.detail)
+        ? error.detail[0] : null;
+      previewNote.classList.toggle("warning", Boolean(first));
+      const where = first ? (first.loc || []).filter((part) => part !== "body" && part !== "spec").join(".") : "";
+      previewNote.textContent = first ? `Not valid yet: ${where ? `${where}: ` : ""}${first.msg}` : "";
+      return;
+    }
+    const parts = [`${answer.solution_method} method`,
+                   `estimated at most ${number(answer.estimated_seconds, 2)} s of solver time (${answer.estimated_cells.toLocaleString()} cells)`];
+    if (answer.archived_run) parts.push("an identical run is archived: submitting returns it at once");
+    if (answer.refused) parts.push(`refused: ${answer.refused}`);
+    previewNote.textContent = parts.join(" · ");
+  }
 
   async function loadPreset(name) {
     if (!name) { form.fill({}); return; }

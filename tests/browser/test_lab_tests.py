@@ -10,6 +10,7 @@ import random
 import re
 
 import pytest
+from playwright.sync_api import expect
 
 from .conftest import TINY_SPEC, screenshot, spec_variant
 
@@ -56,31 +57,43 @@ def test_the_form_shows_each_tests_fields(page, live):
         implicit = field(page, "solver.method").locator('option[value="implicit"]')
         assert implicit.is_disabled() == (test == "biaxial")
 
-    # 'auto' says which method it will run: implicit only for the modulus of a test the
-    # implicit method solves (the server's SpecimenSpec.solution_method); biaxial takes a
-    # stated 'implicit' back to 'auto'.
+    # 'auto' says which method it will run, as the server's preview of the spec resolves
+    # it (a moment after each change): implicit only for the modulus of a test the
+    # implicit method solves; biaxial takes a stated 'implicit' back to 'auto'. The
+    # preview's note gives the method and the cost estimate.
     method = field(page, "solver.method")
-
-    def auto_label() -> str:
-        return method.locator('option[value="auto"]').inner_text()
+    auto = method.locator('option[value="auto"]')
+    note = page.locator("#preview")
 
     choose_test(page, "compression")
     field(page, "loading.deliver").select_option("modulus")
-    assert auto_label() == "auto: implicit for this spec"
+    expect(auto).to_have_text("auto: implicit for this spec")
     field(page, "solver.kinematics").select_option("large")
-    assert auto_label() == "auto: explicit for this spec"
+    expect(auto).to_have_text("auto: explicit for this spec")
     field(page, "solver.kinematics").select_option("small")
     choose_test(page, "bending")
+    # the blank form's 100 mm is too short a beam for the default span: the note says why
+    expect(note).to_have_text(re.compile("^Not valid yet: geometry.span_mm .* does not fit"))
+    field(page, "geometry.width_mm").fill("400")
     field(page, "loading.control").select_option("cmod")
-    assert auto_label() == "auto: explicit for this spec"
+    expect(auto).to_have_text("auto: explicit for this spec")
     field(page, "loading.control").select_option("displacement")
-    assert auto_label() == "auto: implicit for this spec"
+    expect(auto).to_have_text("auto: implicit for this spec")
     method.select_option("implicit")
     choose_test(page, "biaxial")
-    assert method.input_value() == "auto" and auto_label() == "auto: explicit for this spec"
+    assert method.input_value() == "auto"
+    expect(auto).to_have_text("auto: explicit for this spec")
     field(page, "loading.deliver").select_option("full")
     choose_test(page, "compression")
-    assert auto_label() == "auto: explicit for this spec"
+    expect(auto).to_have_text("auto: explicit for this spec")
+    expect(note).to_have_text(re.compile(r"^explicit method · estimated at most [0-9.]+ s "
+                                         r"of solver time \([0-9,]+ cells\)"))
+    # mid-edit, an invalid spec: 'auto' has its general label back, the note says why
+    field(page, "geometry.cell_size_mm").fill("-1")
+    expect(note).to_have_text(re.compile("^Not valid yet: .*cell_size_mm"))
+    expect(auto).to_have_text("auto (implicit for the modulus, explicit otherwise)")
+    field(page, "geometry.cell_size_mm").fill("2")
+    expect(note).to_have_text(re.compile("^explicit method"))
 
     # Tension glues its plates; leaving it gives the restraint back.
     choose_test(page, "tension")

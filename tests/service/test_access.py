@@ -95,6 +95,8 @@ def test_scope_matrix(guarded):
         ("GET", "/api/studies", None, "read", {200}),
         ("GET", f"/api/studies/{study}", None, "read", {200}),
         ("POST", "/api/simulations", lambda: {"spec": spec_variant(SMALL_SPEC)}, "write", {202}),
+        ("POST", "/api/simulations/preview", lambda: {"spec": spec_variant(SMALL_SPEC)},
+         "read", {200}),
         ("POST", lambda: f"/api/simulations/{own_queued_run()}/cancel", None, "write", {200}),
         ("POST", "/api/studies", lambda: {"kind": "seeds", "spec": spec_variant(SMALL_SPEC),
                                           "seeds": [0]}, "write", {202}),
@@ -116,6 +118,7 @@ def test_scope_matrix(guarded):
         ("GET", "/api/simulations/{run_id}/frames/{index}/{array}"),
         ("GET", "/api/simulations/{run_id}/export"), ("GET", "/api/studies"),
         ("GET", "/api/studies/{study_id}"), ("POST", "/api/simulations"),
+        ("POST", "/api/simulations/preview"),
         ("POST", "/api/simulations/{run_id}/cancel"), ("POST", "/api/studies"),
         ("POST", "/api/studies/{study_id}/cancel"),
         ("GET", "/api/tokens"), ("POST", "/api/tokens"), ("DELETE", "/api/tokens/{token_id}"),
@@ -135,7 +138,7 @@ def test_scope_matrix(guarded):
         assert answer.status_code in expected, (method, target, caller, answer.text)
         if answer.status_code == 401:
             assert answer.headers["www-authenticate"] == "Bearer"
-    assert len(matrix) == len(endpoints) * len(CALLERS) == 88
+    assert len(matrix) == len(endpoints) * len(CALLERS) == 92
 
 
 def test_ownership_revocation_and_hashes_only(guarded):

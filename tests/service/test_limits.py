@@ -40,7 +40,16 @@ def test_limits_refuse_before_anything_is_queued(limited):
     too_many_cells = spec_variant(SMALL_SPEC, width_mm=2000, height_mm=4000, cell_size_mm=1)
     _refused(client.post("/api/simulations", json={"spec": too_many_cells}), 422, "the limit is")
     costly = spec_variant(SMALL_SPEC, width_mm=100, height_mm=200, cell_size_mm=2)
-    _refused(client.post("/api/simulations", json={"spec": costly}), 422, "estimated at")
+    refusal = client.post("/api/simulations", json={"spec": costly})
+    _refused(refusal, 422, "estimated at")
+    # the preview says the same before anything is submitted; a small spec is not refused
+    preview = client.post("/api/simulations/preview", json={"spec": costly})
+    assert preview.status_code == 200, preview.text
+    assert preview.json()["refused"] == " ".join(e["msg"] for e in refusal.json()["detail"])
+    assert preview.json()["estimated_seconds"] > 60
+    modulus = {**spec_variant(SMALL_SPEC), "loading": {"deliver": "modulus"}}
+    small = client.post("/api/simulations/preview", json={"spec": modulus})
+    assert small.json()["refused"] is None and small.json()["estimated_seconds"] <= 60
     _refused(client.post("/api/simulations", json={"spec": SMALL_SPEC, "name": "x" * 5000}),
              413, "larger than the limit of 4096 bytes", None)
     for listing in ("/api/simulations", "/api/studies"):

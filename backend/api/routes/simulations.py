@@ -1,9 +1,10 @@
-"""Runs: submit, list, inspect, results (mesh, curve, frames, exports), cancel."""
+"""Runs: submit (or preview a submission), list, inspect, results (mesh, curve, frames, exports), cancel."""
 
 from __future__ import annotations
 
 import gzip
 import json
+import sys
 from datetime import datetime, timezone
 from typing import Annotated, Any, Literal
 
@@ -12,22 +13,25 @@ from fastapi import APIRouter, HTTPException, Path, Query, Request, Response
 from fastapi.exceptions import RequestValidationError
 from redis.exceptions import RedisError
 
+import mesocrete
 from backend import crud
 from backend.api.deps import (MAX_PAGE_SIZE, AdminDep, QueueDep, ReadDep, SessionDep, SettingsDep,
                               SubmissionsDep, WriteDep, page_limit)
 from backend.api.errors import http_error
-from backend.api.presenters import brief_fields, run_public
+from backend.api.presenters import brief_fields, run_public, run_url
 from backend.api.results import frame_array_bytes, frame_briefs
-from backend.api.submissions import Submission, SubmissionRefused
+from backend.api.submissions import Submission, SubmissionRefused, cost_refusal, run_cost
 from backend.jobqueue import cancel as cancel_job
 from backend.jobqueue import reconcile
 from backend.models import Run, RunResult
 from backend.schemas import (Curve, FramePublic, FramesPublic, Message, RunBrief,
-                             RunCreate, RunPublic, RunsPublic, RunStatus, RunSubmitted)
+                             RunCreate, RunPreview, RunPublic, RunsPublic, RunStatus,
+                             RunSubmitted)
 from mesocrete.io.arrays import curve_from_npz, frame_arrays, mesh_arrays
 from mesocrete.io.csv_tables import curve_csv, facets_csv
 from mesocrete.io.json_values import plain_json
 from mesocrete.mechanics.result import CURVE_COLUMNS
+from mesocrete.spec import hash_canonical
 
 router = APIRouter(prefix="/simulations", tags=["simulations"])
 
@@ -94,6 +98,30 @@ async def submit_simulation(body: RunCreate, submissions: SubmissionsDep,
     headers = {} if submitted.cached else {"Location": submitted.url}
     return Response(submitted.model_dump_json(), status_code=200 if submitted.cached else 202,
                     media_type="application/json", headers=headers)
+
+
+@router.post("/preview", response_model=RunPreview, responses={**READ})
+def preview_simulation(body: RunCreate, session: SessionDep, settings: SettingsDep,
+                       _caller: ReadDep) -> RunPreview:
+    """What POST /api/simulations would do with this body, doing none of it: the spec as
+    archived (defaults filled, the solution method resolved), its hash, the cost estimate
+    and job timeout, whether the cost limit refuses it, and the archived identical run it
+    would return. The form labels solver.method 'auto' from it."""
+    spec = body.spec.resolved()
+    canonical = spec.canonical_json()
+    spec_hash = hash_canonical(canonical)
+    version = mesocrete.__version__
+    cost = run_cost(spec, settings)
+    refusal = cost_refusal(cost, settings)
+    archived = crud.find_cached_runs(session, spec_hashes=[spec_hash], version=version)
+    return RunPreview(spec=spec.model_dump(mode="json"), solution_method=spec.solution_method,
+                      spec_hash=spec_hash, version=version, estimated_cells=cost.cells,
+                      # absurd increments can overflow the estimate; JSON has no inf
+                      estimated_seconds=min(cost.seconds, sys.float_info.max),
+                      job_timeout_s=cost.timeout_s,
+                      refused=None if refusal is None else str(refusal),
+                      archived_run=(run_url(archived[spec_hash].id) if spec_hash in archived
+                                    else None))
 
 
 # --- list and inspect --------------------------------------------------------------------
