@@ -439,8 +439,9 @@ export async function mount(container, { params }) {
       previewNote.textContent = first ? `Not valid yet: ${where ? `${where}: ` : ""}${first.msg}` : "";
       return;
     }
-    const parts = [`${answer.solution_method} method`,
-                   `estimated at most ${number(answer.estimated_seconds, 2)} s of solver time (${answer.estimated_cells.toLocaleString()} cells)`];
+    // (the service's time estimate is deliberately pessimistic, a timeout rather than a
+    // forecast: not shown; a running job reports its own progress and ETA)
+    const parts = [`${answer.solution_method} method`, `about ${answer.estimated_cells.toLocaleString()} cells`];
     if (answer.archived_run) parts.push("an identical run is archived: submitting returns it at once");
     if (answer.refused) parts.push(`refused: ${answer.refused}`);
     previewNote.textContent = parts.join(" · ");

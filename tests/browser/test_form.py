@@ -7,6 +7,7 @@ import random
 import re
 
 import pytest
+from playwright.sync_api import expect
 
 from .conftest import COUNT_INK_JS, screenshot
 
@@ -32,6 +33,9 @@ def test_fill_from_preset_submit_and_view_the_finished_run(page, live):
     assert field(page, "geometry.height_mm").input_value() == "50"
     assert page.locator("#sketch [data-part=specimen]").get_attribute("width") == "25"
     assert page.locator("#sketch [data-part=aggregate]").get_attribute("r") == "10"   # Ø 20 mm
+    # the server's preview of the filled spec: C3 to its full curve runs the explicit method
+    expect(page.locator("#preview")).to_have_text(
+        re.compile(r"^explicit method · about 3[0-9]{2} cells$"))
     screenshot(page, "new-simulation")
 
     # A small variant so the real worker finishes in seconds.
