@@ -140,6 +140,14 @@ def find_cached_runs(session: Session, *, spec_hashes: Iterable[str],
             for row in session.connection().execute(query)}
 
 
+def recent_run_times(session: Session, *, limit: int) -> list[tuple[str, int, float]]:
+    """(spec_canonical, estimated_cells, wall_time_s) of the newest finished runs."""
+    query = (select(Run.spec_canonical, Run.estimated_cells, Run.wall_time_s)
+             .where(Run.status == "finished", Run.wall_time_s.is_not(None))
+             .order_by(Run.finished_at.desc()).limit(limit))
+    return [tuple(row) for row in session.connection().execute(query)]
+
+
 def count_active_runs(session: Session, *, clients: Iterable[str]) -> dict[str, int]:
     """Queued + running runs per client (clients with none are left out)."""
     query = (select(Run.client, func.count()).where(

@@ -183,6 +183,13 @@ class RunPreview(BaseModel):
         description="Solver time the service estimates (deliberately pessimistic: it sets "
                     "the job timeout).")
     job_timeout_s: int
+    forecast_seconds: float | None = Field(
+        None, description="Typical solver time on this service: the median of the newest "
+                          "finished runs of the same test, question and method, scaled to "
+                          "this spec's cells (backend/forecast.py); null when the archive "
+                          "holds none.")
+    forecast_runs: int = Field(0, description="How many archived runs the forecast is "
+                                              "the median of.")
     refused: str | None = Field(
         None, description="Why a submission would be refused by the cost limit (null: it "
                           "would be accepted, within the caller's active-run limit).")

@@ -4,7 +4,7 @@
 // fields; on success, the run's page.
 
 import { api, ApiError } from "./api.js";
-import { el, errorText, number } from "./format.js";
+import { duration, el, errorText, number } from "./format.js";
 import { boundsOf, defaultsOf, effective, labelOf, unitOf } from "./schema.js";
 import { drawSketch } from "./sketch.js";
 import { FIELD_LABELS, TEST_FIELDS, TEST_LABELS, testGeometry, testLabel, TESTS } from "./lab_tests.js";
@@ -439,9 +439,14 @@ export async function mount(container, { params }) {
       previewNote.textContent = first ? `Not valid yet: ${where ? `${where}: ` : ""}${first.msg}` : "";
       return;
     }
-    // (the service's time estimate is deliberately pessimistic, a timeout rather than a
-    // forecast: not shown; a running job reports its own progress and ETA)
+    // The typical time comes from the archive's similar runs; the service's own estimate
+    // is deliberately pessimistic (a timeout, not a forecast) and is not shown.
     const parts = [`${answer.solution_method} method`, `about ${answer.estimated_cells.toLocaleString()} cells`];
+    if (answer.forecast_seconds !== null && answer.forecast_seconds !== undefined) {
+      const runs = answer.forecast_runs === 1 ? "1 similar archived run" : `${answer.forecast_runs} similar archived runs`;
+      const typical = answer.forecast_seconds < 1 ? "under a second" : duration(answer.forecast_seconds);
+      parts.push(`typically ${typical} here (from ${runs})`);
+    }
     if (answer.archived_run) parts.push("an identical run is archived: submitting returns it at once");
     if (answer.refused) parts.push(`refused: ${answer.refused}`);
     previewNote.textContent = parts.join(" · ");

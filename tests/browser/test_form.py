@@ -35,7 +35,7 @@ def test_fill_from_preset_submit_and_view_the_finished_run(page, live):
     assert page.locator("#sketch [data-part=aggregate]").get_attribute("r") == "10"   # Ø 20 mm
     # the server's preview of the filled spec: C3 to its full curve runs the explicit method
     expect(page.locator("#preview")).to_have_text(
-        re.compile(r"^explicit method · about 3[0-9]{2} cells$"))
+        re.compile(r"^explicit method · about 3[0-9]{2} cells( · typically .*)?$"))
     screenshot(page, "new-simulation")
 
     # A small variant so the real worker finishes in seconds.
@@ -77,6 +77,14 @@ def test_fill_from_preset_submit_and_view_the_finished_run(page, live):
     pattern = live.run(run_id)["summary"]["crack_pattern"]["peak"]
     cracks = page.locator('#summary-table tr[data-key="crack_pattern.peak"]').inner_text()
     assert f"{pattern['clusters']:,} separate cracks" in cracks
+
+    # "Edit as new simulation": the form has this run's spec, and its preview knows it —
+    # the archived twin, and the typical time from the archive's similar runs
+    page.get_by_role("link", name="Edit as new simulation").click()
+    wait_value(page, "geometry.width_mm", "20")
+    expect(page.locator("#preview")).to_have_text(re.compile(
+        r"^explicit method · about 128 cells · typically (under a second|[0-9]+ s|[0-9]+ min [0-9]+ s) here "
+        r"\(from [0-9]+ similar archived runs?\) · an identical run is archived"))
 
 
 def test_invalid_spec_shows_the_message_next_to_its_field(page, live):

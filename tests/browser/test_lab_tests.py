@@ -86,7 +86,7 @@ def test_the_form_shows_each_tests_fields(page, live):
     field(page, "loading.deliver").select_option("full")
     choose_test(page, "compression")
     expect(auto).to_have_text("auto: explicit for this spec")
-    expect(note).to_have_text(re.compile(r"^explicit method · about [0-9,]+ cells$"))
+    expect(note).to_have_text(re.compile(r"^explicit method · about [0-9,]+ cells( · typically .*)?$"))
     # mid-edit, an invalid spec: 'auto' has its general label back, the note says why
     field(page, "geometry.cell_size_mm").fill("-1")
     expect(note).to_have_text(re.compile("^Not valid yet: .*cell_size_mm"))

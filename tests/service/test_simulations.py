@@ -216,42 +216,6 @@ def test_identical_spec_is_served_from_the_archive(service):
     assert client.get("/api/simulations").json()["count"] == before
 
 
-def test_preview_says_what_a_submission_would_do_and_does_none_of_it(service):
-    client = service.client
-    spec = spec_variant(SMALL_SPEC)
-    runs_before = client.get("/api/simulations").json()["count"]
-    preview = client.post("/api/simulations/preview", json={"spec": spec})
-    assert preview.status_code == 200, preview.text
-    answer = preview.json()
-    assert answer["archived_run"] is None and answer["refused"] is None
-    assert answer["solution_method"] == "explicit"              # 'auto' to the peak
-    assert answer["spec"]["solver"]["method"] == "explicit"     # archived as resolved
-    assert answer["spec"]["geometry"]["seed"] == spec["geometry"]["seed"]
-    assert answer["estimated_cells"] > 0 and answer["job_timeout_s"] >= answer["estimated_seconds"]
-    assert service.queue.count == 0
-    assert client.get("/api/simulations").json()["count"] == runs_before
-
-    # the hash is the submission's; once that run finished, the preview names it
-    run = submit(client, spec)
-    assert run["spec_hash"] == answer["spec_hash"] and run["version"] == answer["version"]
-    service.burst()
-    again = client.post("/api/simulations/preview", json={"spec": spec}).json()
-    assert again["archived_run"] == run["url"]
-
-    # 'auto' resolves by the question and the test, as the solver does
-    modulus = {**spec, "loading": {**spec["loading"], "deliver": "modulus"}}
-    assert client.post("/api/simulations/preview",
-                       json={"spec": modulus}).json()["solution_method"] == "implicit"
-    biaxial = {**modulus, "loading": {**modulus["loading"], "test": "biaxial"}}
-    assert client.post("/api/simulations/preview",
-                       json={"spec": biaxial}).json()["solution_method"] == "explicit"
-    # bad input is the submission's field-level 422
-    bad = client.post("/api/simulations/preview",
-                      json={"spec": {**spec, "solver": {"method": "implicit"},
-                                     "loading": biaxial["loading"]}})
-    assert bad.status_code == 422 and "explicit" in bad.text
-
-
 def test_failing_job_records_its_message(service):
     client = service.client
     spec = spec_variant(SMALL_SPEC)

@@ -21,6 +21,7 @@ from backend.api.errors import http_error
 from backend.api.presenters import brief_fields, run_public, run_url
 from backend.api.results import frame_array_bytes, frame_briefs
 from backend.api.submissions import Submission, SubmissionRefused, cost_refusal, run_cost
+from backend.forecast import RECENT_RUNS, forecast
 from backend.jobqueue import cancel as cancel_job
 from backend.jobqueue import reconcile
 from backend.models import Run, RunResult
@@ -105,8 +106,9 @@ def preview_simulation(body: RunCreate, session: SessionDep, settings: SettingsD
                        _caller: ReadDep) -> RunPreview:
     """What POST /api/simulations would do with this body, doing none of it: the spec as
     archived (defaults filled, the solution method resolved), its hash, the cost estimate
-    and job timeout, whether the cost limit refuses it, and the archived identical run it
-    would return. The form labels solver.method 'auto' from it."""
+    and job timeout, the typical time from this archive's similar runs, whether the cost
+    limit refuses it, and the archived identical run it would return. The form labels
+    solver.method 'auto' from it."""
     spec = body.spec.resolved()
     canonical = spec.canonical_json()
     spec_hash = hash_canonical(canonical)
@@ -114,11 +116,15 @@ def preview_simulation(body: RunCreate, session: SessionDep, settings: SettingsD
     cost = run_cost(spec, settings)
     refusal = cost_refusal(cost, settings)
     archived = crud.find_cached_runs(session, spec_hashes=[spec_hash], version=version)
+    typical = forecast(canonical, cost.cells,
+                       crud.recent_run_times(session, limit=RECENT_RUNS))
     return RunPreview(spec=spec.model_dump(mode="json"), solution_method=spec.solution_method,
                       spec_hash=spec_hash, version=version, estimated_cells=cost.cells,
                       # absurd increments can overflow the estimate; JSON has no inf
                       estimated_seconds=min(cost.seconds, sys.float_info.max),
                       job_timeout_s=cost.timeout_s,
+                      forecast_seconds=None if typical is None else typical.seconds,
+                      forecast_runs=0 if typical is None else typical.runs,
                       refused=None if refusal is None else str(refusal),
                       archived_run=(run_url(archived[spec_hash].id) if spec_hash in archived
                                     else None))
