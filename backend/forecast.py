@@ -1,4 +1,5 @@
-"""A typical solver time for a spec, read from this archive's own finished runs.
+"""A typical run time (mesh and solver) for a spec, read from this archive's own finished
+runs.
 
 backend/cost.py's estimate is deliberately pessimistic (it sets the job timeout); a user
 deciding whether to wait wants the typical time on this lab's machines. That is taken

@@ -184,10 +184,10 @@ class RunPreview(BaseModel):
                     "the job timeout).")
     job_timeout_s: int
     forecast_seconds: float | None = Field(
-        None, description="Typical solver time on this service: the median of the newest "
-                          "finished runs of the same test, question and method, scaled to "
-                          "this spec's cells (backend/forecast.py); null when the archive "
-                          "holds none.")
+        None, description="Typical time of the run on this service (mesh and solver, s): "
+                          "the median of the newest finished runs of the same test, "
+                          "question and method, scaled to this spec's cells "
+                          "(backend/forecast.py); null when the archive holds none.")
     forecast_runs: int = Field(0, description="How many archived runs the forecast is "
                                               "the median of.")
     refused: str | None = Field(

@@ -1,4 +1,5 @@
-"""Runs: submit (or preview a submission), list, inspect, results (mesh, curve, frames, exports), cancel."""
+"""Runs: submit (or preview a submission), list, inspect, results (mesh, curve, frames,
+exports), cancel."""
 
 from __future__ import annotations
 
