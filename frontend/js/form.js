@@ -428,7 +428,6 @@ export async function mount(container, { params }) {
   }
   function showPreview(answer) {
     form.showAutoMethod(answer.error ? null : answer.solution_method);
-    previewNote.classList.toggle("warning", Boolean(answer.refused));
     if (answer.error) {
       // an invalid spec mid-edit: the first reason here, each on its field once submitted
       const { error } = answer;
@@ -449,6 +448,7 @@ export async function mount(container, { params }) {
     }
     if (answer.archived_run) parts.push("an identical run is archived: submitting returns it at once");
     if (answer.refused) parts.push(`refused: ${answer.refused}`);
+    previewNote.classList.toggle("warning", Boolean(answer.refused));
     previewNote.textContent = parts.join(" · ");
   }
 

@@ -169,20 +169,32 @@ def queue_name() -> str:
     return f"test-{uuid.uuid4().hex[:8]}"
 
 
-@pytest.fixture
-def service(archive, redis_url, queue_name, monkeypatch):
-    """The app on ``archive`` with a queue of its own (emptied afterwards)."""
+def _service_on(database_url, redis_url, queue_name, monkeypatch):
+    """The app on ``database_url`` with a queue of its own (emptied afterwards)."""
     from fastapi.testclient import TestClient
 
     from backend.core.config import Settings, get_settings
     from backend.main import create_app
 
-    service_env(monkeypatch, database_url=archive, redis_url=redis_url, queue_name=queue_name)
+    service_env(monkeypatch, database_url=database_url, redis_url=redis_url,
+                queue_name=queue_name)
     app = create_app(Settings())
     with TestClient(app) as client:
-        yield Service(archive, redis_url, queue_name, client, app, app.state.queue)
+        yield Service(database_url, redis_url, queue_name, client, app, app.state.queue)
     app.state.queue.empty()
     get_settings.cache_clear()
+
+
+@pytest.fixture
+def service(archive, redis_url, queue_name, monkeypatch):
+    """The app on the session's shared ``archive``."""
+    yield from _service_on(archive, redis_url, queue_name, monkeypatch)
+
+
+@pytest.fixture
+def private_service(private_archive, redis_url, queue_name, monkeypatch):
+    """The app on an archive of this test alone (for tests that read the whole archive)."""
+    yield from _service_on(private_archive, redis_url, queue_name, monkeypatch)
 
 
 def submit(client, spec: dict, **fields) -> dict:

@@ -8,11 +8,9 @@ from __future__ import annotations
 import statistics
 
 import pytest
-from fastapi.testclient import TestClient
-
 from backend.forecast import WORK_EXPONENT
 
-from .conftest import BurstWorker, SMALL_SPEC, service_env, spec_variant, submit
+from .conftest import SMALL_SPEC, spec_variant, submit
 
 
 def test_preview_says_what_a_submission_would_do_and_does_none_of_it(service):
@@ -51,27 +49,8 @@ def test_preview_says_what_a_submission_would_do_and_does_none_of_it(service):
     assert bad.status_code == 422 and "explicit" in bad.text
 
 
-@pytest.fixture
-def private_service(private_archive, redis_url, queue_name, monkeypatch):
-    """The app on an archive of this test alone: the forecast reads the whole archive."""
-    from rq.serializers import JSONSerializer
-
-    from backend.core.config import Settings, get_settings
-    from backend.main import create_app
-
-    service_env(monkeypatch, database_url=private_archive, redis_url=redis_url,
-                queue_name=queue_name)
-    app = create_app(Settings())
-    with TestClient(app) as client:
-        queue = app.state.queue
-        yield client, lambda: BurstWorker([queue], connection=queue.connection,
-                                          serializer=JSONSerializer).work(burst=True)
-    app.state.queue.empty()
-    get_settings.cache_clear()
-
-
 def test_forecast_is_the_median_of_similar_archived_runs_scaled_to_the_cells(private_service):
-    client, burst = private_service
+    client = private_service.client
 
     def preview(spec):
         answer = client.post("/api/simulations/preview", json={"spec": spec})
@@ -80,7 +59,7 @@ def test_forecast_is_the_median_of_similar_archived_runs_scaled_to_the_cells(pri
 
     assert preview(spec_variant(SMALL_SPEC))["forecast_seconds"] is None   # nothing archived
     runs = [submit(client, spec_variant(SMALL_SPEC)) for _ in range(3)]
-    burst()
+    private_service.burst()
     walls = [client.get(run["url"]).json()["wall_time_s"] for run in runs]
     assert all(w > 0 for w in walls)
 
