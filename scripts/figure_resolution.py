@@ -7,7 +7,8 @@ seed is another tessellation and aggregate layout), each run to its peak.
                          [--compare LABEL[=NAME] ...] [--out docs/figures]
 
 Writes, LABEL being the preset unless given: resolution-LABEL.json (every run; resumable:
-runs already recorded there by this version are not run again), resolution-LABEL.md
+a run recorded there by this version with the same --set and --scale is not run again,
+one recorded otherwise is replaced), resolution-LABEL.md
 (mean ± standard error per cell size, against the paper's figures where no --set changes
 the preset) and resolution-LABEL.html/.png (scripts/figure_png.py). C2 with the
 defaults: about 25 minutes on the 2-core machine, most of it at 1 mm.
@@ -45,13 +46,14 @@ def run_all(name: str, cell_sizes: list[float], seeds: int, record: Path,
             values: dict, scaled: list[str]) -> list[dict]:
     """Run what `record` lacks; `scaled`: spec fields set to their value in the spec
     (the preset with `values`) × cell size / its cell size."""
-    runs = [r for r in (json.loads(record.read_text()) if record.exists() else [])
-            if r["version"] == mesocrete.__version__]
-    done = {(r["cell_size_mm"], r["seed"]) for r in runs}
+    runs = json.loads(record.read_text()) if record.exists() else []
+    done = {(r["cell_size_mm"], r["seed"]) for r in runs
+            if (r["version"], r["set"], r["scaled"]) == (mesocrete.__version__, values, scaled)}
     for size in cell_sizes:
         for seed in range(seeds):
             if (size, seed) in done:
                 continue
+            runs = [r for r in runs if (r["cell_size_mm"], r["seed"]) != (size, seed)]
             base = preset(name).with_values(values)
             ratio = size / base.geometry.mean_cell_size_mm
             spec = base.with_values({**{f: _field(base, f) * ratio for f in scaled},
@@ -66,7 +68,8 @@ def run_all(name: str, cell_sizes: list[float], seeds: int, record: Path,
                          "dissipation_at_peak": s["dissipation"]["at_peak"],
                          "unconverged_increments": s["unconverged_increments"],
                          "method": s["method"], "steps": s["steps"],
-                         "wall_time_s": s["wall_time_s"], "version": s["version"]})
+                         "wall_time_s": s["wall_time_s"], "version": s["version"],
+                         "set": values, "scaled": scaled})
             print(json.dumps(runs[-1]), flush=True)
             record.write_text(json.dumps(runs, indent=1))
     return runs
@@ -194,7 +197,8 @@ def main(argv: list[str] | None = None) -> None:
     text = table(paper, rows)
     print(text)
     (args.out / f"{stem}.md").write_text(text + "\n")
-    print("wrote", ", ".join(str(p) for p in save(figure(args.label or args.preset, paper, runs, rows, others), args.out, stem)))
+    written = save(figure(args.label or args.preset, paper, runs, rows, others), args.out, stem)
+    print("wrote", ", ".join(str(p) for p in written))
 
 
 if __name__ == "__main__":
