@@ -11,7 +11,8 @@ a run recorded there by this version with the same --set and --scale is not run 
 one recorded otherwise is replaced), resolution-LABEL.md
 (mean ± standard error per cell size, against the paper's figures where no --set changes
 the preset) and resolution-LABEL.html/.png (scripts/figure_png.py). C2 with the
-defaults: about 25 minutes on the 2-core machine, most of it at 1 mm.
+defaults: about 4 minutes on the 2-core machine; with --seeds 5 and 0.7 and 0.5 mm
+added (docs/CALIBRATION.md) about 45, most of it at 0.5 mm.
 """
 
 from __future__ import annotations
