@@ -50,17 +50,16 @@ def run_all(name: str, cell_sizes: list[float], seeds: int, record: Path,
     runs = json.loads(record.read_text()) if record.exists() else []
     done = {(r["cell_size_mm"], r["seed"]) for r in runs
             if (r["version"], r["set"], r["scaled"]) == (mesocrete.__version__, values, scaled)}
+    base = preset(name).with_values(values)
     for size in cell_sizes:
+        ratio = size / base.geometry.mean_cell_size_mm
+        sized = base.with_values({**{f: float(base.value(f)) * ratio for f in scaled},
+                                  "geometry.cell_size_mm": size, "loading.deliver": "peak"})
         for seed in range(seeds):
             if (size, seed) in done:
                 continue
             runs = [r for r in runs if (r["cell_size_mm"], r["seed"]) != (size, seed)]
-            base = preset(name).with_values(values)
-            ratio = size / base.geometry.mean_cell_size_mm
-            spec = base.with_values({**{f: _field(base, f) * ratio for f in scaled},
-                                     "geometry.cell_size_mm": size, "geometry.seed": seed,
-                                     "loading.deliver": "peak"})
-            s = simulate(spec).summary
+            s = simulate(sized.with_seed(seed)).summary
             runs.append({"cell_size_mm": size, "seed": seed, "n_cells": s["n_cells"],
                          "peak_stress_mpa": s["peak_stress_mpa"],
                          "strain_at_peak": s["strain_at_peak"],
@@ -74,13 +73,6 @@ def run_all(name: str, cell_sizes: list[float], seeds: int, record: Path,
             print(json.dumps(runs[-1]), flush=True)
             record.write_text(json.dumps(runs, indent=1))
     return runs
-
-
-def _field(spec, path: str) -> float:
-    value = spec
-    for part in path.split("."):
-        value = getattr(value, part)
-    return float(value)
 
 
 def statistics(runs: list[dict], cell_sizes: list[float]) -> list[dict]:
@@ -134,9 +126,11 @@ def figure(name: str, paper: dict, runs: list[dict], rows: list[dict],
                         subplot_titles=[label[0].upper() + label[1:] for _, label in QUANTITIES])
     series = [(name, rows, "#2b5d8a")] + [(label, other, colour) for (label, other), colour
                                           in zip(others.items(), ("#3a8a3a", "#8a3a8a"))]
+    cells = [r["n_cells"] for r in runs]
+    padded = [math.log10(min(cells) / 1.6), math.log10(max(cells) * 1.3)]  # the end labels fit
     for column, (key, label) in enumerate(QUANTITIES, start=1):
         fig.add_trace(go.Scatter(
-            x=[r["n_cells"] for r in runs], y=[r[key] for r in runs], mode="markers",
+            x=cells, y=[r[key] for r in runs], mode="markers",
             marker={"color": "#9aa5b1", "size": 7}, name=f"{name}, one seed",
             showlegend=column == 1,
             hovertext=[f"{r['cell_size_mm']:g} mm, seed {r['seed']}" for r in runs]),
@@ -153,10 +147,8 @@ def figure(name: str, paper: dict, runs: list[dict], rows: list[dict],
         if key in paper:
             fig.add_hline(y=paper[key], line={"color": "#c05a00", "dash": "dash"}, row=1, col=column,
                           annotation_text=f"paper {paper[key]}", annotation_position="bottom right")
-        cells = [r["n_cells"] for r in runs]   # padded so that the end labels fit
         fig.update_xaxes(type="log", title="cells (log scale; finer to the right)", row=1, col=column,
-                         range=[math.log10(min(cells) / 1.6), math.log10(max(cells) * 1.3)],
-                         gridcolor="#e5e8eb")
+                         range=padded, gridcolor="#e5e8eb")
         fig.update_yaxes(title=label, row=1, col=column, gridcolor="#e5e8eb")
     fig.update_layout(
         width=1100, height=540, margin={"l": 70, "r": 20, "t": 80, "b": 90},
@@ -173,7 +165,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--cell-sizes", default="4,2.8,2,1.4,1")
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--set", action="append", metavar="PATH=VALUE",
-                        help="a spec field for every run, e.g. aggregates.area_fraction=0")
+                        help="a spec field for every run, e.g. aggregates.enabled=false")
     parser.add_argument("--scale", action="append", default=[], metavar="PATH",
                         help="a length of the spec made proportional to the cell size (its "
                              "value at the preset's cell size), e.g. materials.crack_width_max_mm")
