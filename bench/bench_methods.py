@@ -90,15 +90,81 @@ def scaling_rows(cell_sizes, deliver: str = "modulus", on_row=None) -> list[Row]
     return out
 
 
+#: To the peak, per preset and seed (peak_seed_rows): the explicit preset (the baseline),
+#: the implicit preset, the explicit method at the C3 study's recommendation for the peak
+#: (docs/BENCHMARKS.md, "Solution methods") and the reference, the explicit method at a
+#: tight tolerance.
+PEAK_SETTINGS = (
+    ("explicit preset", {"solver.method": "explicit"}),
+    ("implicit preset", {"solver.method": "implicit"}),
+    ("explicit, study's peak setting", {"solver.method": "explicit",
+                                        "loading.strain_increment": 4e-5,
+                                        "solver.tolerance": 1e-3,
+                                        "solver.time_step_safety": 1.0}),
+)
+
+
+#: The reference's tolerance per preset (C1 at 1e-5: at 1e-6 a seed takes 8 minutes more
+#: and moves seed 0's strength by 0.06 %, its strain at peak by 0.05 %; others 1e-6).
+REFERENCE_TOLERANCE = {"C1": 1e-5}
+
+
+def peak_seed_rows(presets, seeds: int, on_row=None) -> list[Row]:
+    """Each preset to its peak on seeds 0..seeds-1 with PEAK_SETTINGS and the reference
+    (the explicit method at REFERENCE_TOLERANCE, else 1e-6); one run each, solve time.
+    Minutes for C2, most of an hour for C1 with three seeds, so not in `make bench`:
+    `python -m bench.bench_methods peak-seeds C2,C1 3`."""
+    out = []
+    for name in presets:
+        for seed in range(seeds):
+            runs = {}
+            tolerance = REFERENCE_TOLERANCE.get(name, 1e-6)
+            settings = PEAK_SETTINGS + (
+                (f"reference, explicit at tolerance {tolerance:g}",
+                 {"solver.method": "explicit", "solver.tolerance": tolerance}),)
+            for label, values in settings:
+                spec = preset(name).with_seed(seed).with_values(
+                    {"loading.deliver": "peak", "loading.n_frames": 0, **values})
+                runs[label] = simulate(spec).summary
+            baseline = runs[PEAK_SETTINGS[0][0]]["solve_time_s"]
+            reference = runs[settings[-1][0]]
+            for label, summary in runs.items():
+                solve = summary["solve_time_s"]
+                strength = summary["peak_stress_mpa"] / reference["peak_stress_mpa"] - 1
+                strain = summary["strain_at_peak"] / reference["strain_at_peak"] - 1
+                note = (f"peak {summary['peak_stress_mpa']:.3f} MPa at "
+                        f"{summary['strain_at_peak']:.6f} ({100 * strength:+.2f} %, "
+                        f"{100 * strain:+.2f} % from the reference); "
+                        f"{summary['n_increments']} increments")
+                if label.startswith("implicit"):
+                    note += _implicit_work(summary)
+                out.append(Row("methods", f"{name} seed {seed} to the peak, {label}", solve,
+                               "s", solve / baseline,
+                               note + "; ratio vs the explicit preset, same run"))
+                if on_row is not None:
+                    on_row(out[-1])
+    return out
+
+
+USAGE = """usage: python -m bench.bench_methods full-scaling CELL_MM [CELL_MM ...]
+       python -m bench.bench_methods peak-seeds PRESETS [SEEDS]   (e.g. C2,C1 3)"""
+
 if __name__ == "__main__":
     import sys
 
     from bench.table import machine, markdown
 
-    if sys.argv[1:2] != ["full-scaling"]:
-        sys.exit("usage: python -m bench.bench_methods full-scaling CELL_MM [CELL_MM ...]")
+    command, arguments = (sys.argv[1:2] or [""])[0], sys.argv[2:]
+    if command not in ("full-scaling", "peak-seeds") or (command == "peak-seeds"
+                                                         and not arguments):
+        sys.exit(USAGE)
     warm_up()
     print(machine(), flush=True)
-    sizes = [float(a) for a in sys.argv[2:]] or [4.0, 2.0]
-    measured = scaling_rows(sizes, "full", on_row=lambda row: print(markdown([row]), flush=True))
+    printed = lambda row: print(markdown([row]), flush=True)  # noqa: E731
+    if command == "full-scaling":
+        sizes = [float(a) for a in arguments] or [4.0, 2.0]
+        measured = scaling_rows(sizes, "full", on_row=printed)
+    else:
+        measured = peak_seed_rows(arguments[0].split(","), int((arguments[1:] or ["3"])[0]),
+                                  on_row=printed)
     print(markdown(measured))
