@@ -4,7 +4,9 @@ solver.method 'explicit' and 'implicit' in one process, after warm_up (compile e
 Per row: wall time (median of `repeats`), the ratio to the explicit run of the same
 specimen in this run, peak stress and strain at peak, passes over the springs, and for the
 implicit method its Newton/linear iterations, factorizations, cuts and the increments the
-explicit method had to settle.
+explicit method had to settle. Two longer studies run from the command line (USAGE):
+full curves against the cell count (`full-scaling`) and presets to the peak over seeds
+against a tight reference (`peak-seeds`).
 """
 
 from __future__ import annotations
@@ -104,8 +106,8 @@ PEAK_SETTINGS = (
 )
 
 
-#: The reference's tolerance per preset (C1 at 1e-5: at 1e-6 a seed takes 8 minutes more
-#: and moves seed 0's strength by 0.06 %, its strain at peak by 0.05 %; others 1e-6).
+#: The reference's tolerance per preset, others 1e-6 (C1 at 1e-5: at 1e-6 seed 0 took
+#: 316 s against 141 s and moved by 0.06 % in strength, 0.05 % in strain at peak).
 REFERENCE_TOLERANCE = {"C1": 1e-5}
 
 
@@ -160,7 +162,9 @@ if __name__ == "__main__":
         sys.exit(USAGE)
     warm_up()
     print(machine(), flush=True)
-    printed = lambda row: print(markdown([row]), flush=True)  # noqa: E731
+    def printed(row):   # each run as it ends: the C1 runs take minutes
+        print(markdown([row]), flush=True)
+
     if command == "full-scaling":
         sizes = [float(a) for a in arguments] or [4.0, 2.0]
         measured = scaling_rows(sizes, "full", on_row=printed)
