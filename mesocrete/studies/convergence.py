@@ -277,6 +277,27 @@ def _same_settings(row: dict, levels: dict) -> bool:
         and math.isclose(row["cell_size_mm"], levels.get("cell_size", row["cell_size_mm"]))
 
 
+def verification_plans(plans: dict[str, dict], rows: list[dict]) -> list[tuple[str, dict]]:
+    """(label, plan) of each verification run still to make: one per distinct combined
+    setting that no finished solver-axis run already has, named for every question whose
+    plan it is ("combined for modulus and peak"), so a recommendation never reads as
+    another question's run."""
+    todo: list[tuple[list[str], dict]] = []
+    for question, plan in plans.items():
+        if any(r["status"] == "ok" and r["factor"] in ("", *SOLVER_FACTORS, "verification")
+               and _same_settings(r, plan["levels"]) for r in rows):
+            continue
+        for questions, other in todo:
+            if other["levels"].keys() == plan["levels"].keys() and all(
+                    math.isclose(other["levels"][f], v, rel_tol=1e-9)
+                    for f, v in plan["levels"].items()):
+                questions.append(question)
+                break
+        else:
+            todo.append(([question], plan))
+    return [("combined for " + " and ".join(questions), plan) for questions, plan in todo]
+
+
 def run_convergence_study(spec: SpecimenSpec, *, quick: bool = False,
                           on_run: RunCallback | None = None,
                           target: float = metrics.ERROR_TARGET) -> StudyResult:
@@ -305,12 +326,8 @@ def run_convergence_study(spec: SpecimenSpec, *, quick: bool = False,
 
     # Verify the combined recommendation of each question (one run per distinct setting).
     plans = {q: recommend(grid, rows, q, target) for q in metrics.QUESTIONS}
-    for question, plan in plans.items():
-        if any(r["status"] == "ok" and r["factor"] in ("", *SOLVER_FACTORS, "verification")
-               and _same_settings(r, plan["levels"]) for r in rows):
-            continue
-        point = StudyPoint(f"combined for {question}", "verification", None, plan["spec"],
-                           ("verification",))
+    for label, plan in verification_plans(plans, rows):
+        point = StudyPoint(label, "verification", None, plan["spec"], ("verification",))
         row = run_point(point)
         row["factor"] = "verification"
         rows.append(row)

@@ -13,7 +13,7 @@ import pytest
 from mesocrete.cli import main
 from mesocrete.spec import SpecimenSpec
 from mesocrete.studies import metrics
-from mesocrete.studies.convergence import own_error, run_convergence_study
+from mesocrete.studies.convergence import own_error, run_convergence_study, verification_plans
 from mesocrete.studies.report import CSV_COLUMNS, figure, from_dict, markdown, write_outputs
 
 TINY = {"name": "tiny", "geometry": {"width_mm": 8.0, "height_mm": 16.0, "cell_size_mm": 2.0,
@@ -95,6 +95,25 @@ def test_recommendations_meet_the_target_at_least_time(study):
                                         "time_step_safety", "method"}
         assert rec["settings"]["method"] in ("explicit", "implicit")
         assert "cell size" in rec["cell_size"]
+
+
+def test_questions_with_the_same_combined_setting_share_one_named_verification_run():
+    """The C2 study's peak recommendation once read "run 'combined for modulus'": the
+    peak's combined setting was the modulus's, and the one run was named for the first."""
+    def levels(increment, tolerance, safety):
+        return {"strain_increment": increment, "tolerance": tolerance,
+                "time_step_safety": safety}
+    default = {"status": "ok", "factor": "", "cell_size_mm": 2.0, **levels(2e-5, 1e-4, 0.9)}
+    loose = {"levels": levels(4e-5, 1e-3, 1.0)}
+    plans = {"modulus": loose, "peak": {"levels": levels(4e-5, 1e-3, 1.0 + 1e-12)},
+             "full": {"levels": levels(2e-5, 1e-4, 0.9)}}   # the default's: nothing to run
+    assert verification_plans(plans, [default]) == [("combined for modulus and peak", loose)]
+    distinct = {q: {"levels": levels(2e-5 * (i + 2), 1e-3, 1.0)}
+                for i, q in enumerate(("modulus", "peak", "full"))}
+    assert [label for label, _ in verification_plans(distinct, [default])] == [
+        "combined for modulus", "combined for peak", "combined for full"]
+    finished = {**default, "factor": "verification", **loose["levels"]}
+    assert verification_plans(plans, [default, finished]) == []
 
 
 def test_mesh_dependence_is_stated(study):
