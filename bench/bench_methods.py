@@ -156,9 +156,8 @@ if __name__ == "__main__":
 
     from bench.table import machine, markdown
 
-    command, arguments = (sys.argv[1:2] or [""])[0], sys.argv[2:]
-    if command not in ("full-scaling", "peak-seeds") or (command == "peak-seeds"
-                                                         and not arguments):
+    command, arguments = (sys.argv[1], sys.argv[2:]) if len(sys.argv) > 1 else ("", [])
+    if command not in ("full-scaling", "peak-seeds") or command == "peak-seeds" and not arguments:
         sys.exit(USAGE)
     warm_up()
     print(machine(), flush=True)

@@ -272,8 +272,13 @@ def _setting_key(factor: str) -> str:
     return "cell_size_mm" if factor == "cell_size" else factor
 
 
+def _levels_match(values: dict, levels: dict) -> bool:
+    """values (a row, or another plan's levels) holds every factor of levels at its value."""
+    return all(math.isclose(values[_setting_key(f)], v, rel_tol=1e-9) for f, v in levels.items())
+
+
 def _same_settings(row: dict, levels: dict) -> bool:
-    return all(math.isclose(row[_setting_key(f)], v, rel_tol=1e-9) for f, v in levels.items()) \
+    return _levels_match(row, levels) \
         and math.isclose(row["cell_size_mm"], levels.get("cell_size", row["cell_size_mm"]))
 
 
@@ -288,9 +293,8 @@ def verification_plans(plans: dict[str, dict], rows: list[dict]) -> list[tuple[s
                and _same_settings(r, plan["levels"]) for r in rows):
             continue
         for questions, other in todo:
-            if other["levels"].keys() == plan["levels"].keys() and all(
-                    math.isclose(other["levels"][f], v, rel_tol=1e-9)
-                    for f, v in plan["levels"].items()):
+            if other["levels"].keys() == plan["levels"].keys() and _levels_match(
+                    other["levels"], plan["levels"]):
                 questions.append(question)
                 break
         else:
