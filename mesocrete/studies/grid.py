@@ -17,6 +17,10 @@ fits any specimen):
 The other solution method (solver.method) is run too, at the spec's own settings and with
 its tolerance 100× tighter ("method" points), so that both methods stand on one Pareto
 plot against the same solver reference (the explicit method at its finest settings).
+When the other method is the implicit one it is also run at 4× the spec's increments:
+its backward-Euler increments do not lose accuracy as they grow the way the explicit
+relaxation's do (docs/BENCHMARKS.md, "Larger increments"), so its front lies at coarser
+increments than the explicit method's.
 
 References (errors are measured against them):
   * solver reference: the spec's mesh with the finest level of every solver factor
@@ -175,19 +179,30 @@ def _label(factor: str, value: float) -> str:
 
 #: How much the "method" points tighten the other method's own tolerance.
 METHOD_TOLERANCE_FACTOR = 0.01
+#: How much coarser the increments of the implicit method's extra "method" point are.
+METHOD_INCREMENT_FACTOR = 4.0
 
 
 def method_points(base: SpecimenSpec) -> list[StudyPoint]:
-    """The other solution method at the spec's settings and with its tolerance tighter.
-    The solver reference is always explicit (its finest settings)."""
+    """The other solution method at the spec's settings and with its tolerance tighter,
+    and the implicit method also at METHOD_INCREMENT_FACTOR × the increments (clipped to
+    the spec's bounds). The solver reference is always explicit (its finest settings)."""
     other = "implicit" if base.solution_method == "explicit" else "explicit"
     field_name = "residual_tolerance" if other == "implicit" else "tolerance"
     as_is = base.with_values({"solver.method": other})
     tighter = as_is.with_values({f"solver.{field_name}": as_is.value(f"solver.{field_name}")
                                  * METHOD_TOLERANCE_FACTOR})
-    return [StudyPoint(f"method={other}", "method", None, as_is, ("method",)),
-            StudyPoint(f"method={other}, {field_name}×{METHOD_TOLERANCE_FACTOR:g}", "method",
-                       None, tighter, ("method",))]
+    points = [StudyPoint(f"method={other}", "method", None, as_is, ("method",)),
+              StudyPoint(f"method={other}, {field_name}×{METHOD_TOLERANCE_FACTOR:g}", "method",
+                         None, tighter, ("method",))]
+    if other == "implicit":
+        own = setting(as_is, "strain_increment")
+        coarser = min(own * METHOD_INCREMENT_FACTOR, _INCREMENT_MAX)
+        if coarser > own:
+            points.append(StudyPoint(
+                f"method={other}, strain_increment×{coarser / own:g}", "method", None,
+                with_setting(as_is, "strain_increment", coarser), ("method",)))
+    return points
 
 
 def convergence_grid(spec: SpecimenSpec, quick: bool = False) -> ConvergenceGrid:

@@ -9,8 +9,8 @@ import pytest
 
 from mesocrete import preset
 from mesocrete.spec import MAX_CELLS, SpecimenSpec
-from mesocrete.studies.grid import (FACTORS, SOLVER_FACTORS, convergence_grid, factor_levels,
-                                    setting, with_setting)
+from mesocrete.studies.grid import (FACTORS, METHOD_INCREMENT_FACTOR, SOLVER_FACTORS,
+                                    convergence_grid, factor_levels, setting, with_setting)
 
 
 def _differences(spec: SpecimenSpec, base: SpecimenSpec) -> list[str]:
@@ -64,22 +64,46 @@ def test_relaxed_references_differ_from_the_reference_in_one_factor():
 
 def test_quick_grid_is_smaller():
     # default + 14 one-factor levels (the mesh reference among them) + the solver
-    # reference + 3 relaxed references + 2 runs of the other method: the full study
+    # reference + 3 relaxed references + 3 runs of the other method: the full study
     # costs about 20 runs of the spec.
     assert len(convergence_grid(preset("C2"), quick=True).points) < \
-        len(convergence_grid(preset("C2")).points) <= 21
+        len(convergence_grid(preset("C2")).points) <= 22
 
 
-def test_the_other_method_is_run_as_is_and_with_a_tighter_tolerance():
+def test_the_other_method_is_run_as_is_with_a_tighter_tolerance_and_coarser_increments():
     base = preset("C3")
     points = [p for p in convergence_grid(base, quick=True).points if p.factor == "method"]
-    assert [p.spec.solver.method for p in points] == ["implicit", "implicit"]
+    assert [p.spec.solver.method for p in points] == ["implicit"] * 3
     assert points[0].spec.solver.residual_tolerance == base.solver.residual_tolerance
     assert points[1].spec.solver.residual_tolerance == pytest.approx(
         0.01 * base.solver.residual_tolerance)
-    # nothing else differs from the default run but the method
     default = convergence_grid(base, quick=True).default.spec
-    assert all(_differences(p.spec, default) == [] for p in points)
+    # nothing else differs from the default run but the method ...
+    assert all(_differences(p.spec, default) == [] for p in points[:2])
+    # ... and, for the third, the increments (both, in the spec's ratio)
+    assert _differences(points[2].spec, default) == ["strain_increment"]
+    assert points[2].spec.loading.strain_increment == pytest.approx(
+        METHOD_INCREMENT_FACTOR * base.loading.strain_increment)
+    assert points[2].spec.loading.min_strain_increment == pytest.approx(
+        METHOD_INCREMENT_FACTOR * base.loading.min_strain_increment)
+    assert points[2].label == f"method=implicit, strain_increment×{METHOD_INCREMENT_FACTOR:g}"
+
+
+def test_an_implicit_spec_gets_the_explicit_method_at_its_own_increments_only():
+    base = preset("C3").with_values({"solver.method": "implicit"})
+    points = [p for p in convergence_grid(base, quick=True).points if p.factor == "method"]
+    assert [p.spec.solver.method for p in points] == ["explicit", "explicit"]
+    assert all(p.spec.loading.strain_increment == base.loading.strain_increment
+               for p in points)
+
+
+def test_the_coarser_implicit_increments_stay_within_the_spec_bounds():
+    base = preset("C3").with_values({"loading.strain_increment": 5e-3,
+                                     "loading.min_strain_increment": 1e-3})
+    (coarse,) = [p for p in convergence_grid(base, quick=True).points
+                 if p.factor == "method" and "strain_increment" in p.label]
+    assert coarse.spec.loading.strain_increment == pytest.approx(1e-2)   # the bound
+    assert coarse.label == "method=implicit, strain_increment×2"
 
 
 def test_increment_keeps_the_ratio_of_the_smallest_increment():
