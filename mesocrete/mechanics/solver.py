@@ -32,7 +32,7 @@ from .result import Frame, curve_columns
 from .setups import Setup, setup_of
 from .state import IncrementOutcome, SolverError, SolverState
 from .stiffness import TimeStep
-from .stop_rule import MODULUS_INCREMENTS, StopRule
+from .stop_rule import MODULUS_INCREMENTS, QuestionClock, StopRule
 
 __all__ = ["solve", "SolverError", "SolveOutput", "crack_width_per_facet"]
 
@@ -138,6 +138,8 @@ class SolveOutput:
     warnings: list[str]
     method: str = "explicit"
     solver_stats: dict = field(default_factory=dict)
+    #: loop seconds until each question up to loading.deliver was answered (QuestionClock)
+    time_by_question_s: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -188,6 +190,7 @@ def _solve(mesh, network, spec, on_progress) -> SolveOutput:
                           spacing=max(loading.max_strain / max(loading.n_frames, 1) / 8,
                                       loading.strain_increment))
     stop = StopRule(loading)
+    clock = QuestionClock(loading)
     counters = _Counters()
     warnings: list[str] = []
     cracked_before = 0
@@ -246,6 +249,7 @@ def _solve(mesh, network, spec, on_progress) -> SolveOutput:
 
         is_peak = stress > stop.peak_stress
         done = stop.add(strain, stress)
+        clock.add(strain, stress, time.perf_counter() - started)
         # the last state is always a frame: the final crack pattern (a brittle specimen
         # can fall from the peak to the end in one increment)
         last = done and keeper.wanted > 0
@@ -314,7 +318,8 @@ def _solve(mesh, network, spec, on_progress) -> SolveOutput:
                        loop_time_s=loop_time,
                        timestep=explicit.timestep if explicit is not None else None,
                        unconverged_increments=counters.unconverged, warnings=warnings,
-                       method=method.name, solver_stats=stats)
+                       method=method.name, solver_stats=stats,
+                       time_by_question_s=clock.finish(loop_time))
 
 
 class _Measures:

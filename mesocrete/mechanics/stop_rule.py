@@ -7,9 +7,12 @@ how far a run will go.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from ..spec import Loading
+
+#: What a run can deliver (loading.deliver), each answered on the way to the next.
+QUESTIONS = ("modulus", "peak", "full")
 
 #: Post-peak, 'peak' runs stop once the stress has fallen below this fraction of the peak.
 PEAK_CONFIRM_FRACTION = 0.9
@@ -59,6 +62,35 @@ class StopRule:
         if self.loading.deliver == "peak":
             return PEAK_CONFIRM_FRACTION
         return self.loading.stop_stress_fraction
+
+
+@dataclass
+class QuestionClock:
+    """When each question up to the run's own would have been answered: the seconds at
+    the curve point where a run delivering only that question stops. Measured in the run
+    because the cost of an increment differs too much between the methods, and between
+    Newton's and the relaxation's increments of one implicit run, to be read from step
+    counts (the convergence study times each question with it)."""
+
+    loading: Loading
+    rules: dict[str, StopRule] = field(default_factory=dict)
+    seconds: dict[str, float] = field(default_factory=dict)
+
+    def __post_init__(self):
+        own = QUESTIONS.index(self.loading.deliver)
+        self.rules = {q: StopRule(self.loading.model_copy(update={"deliver": q}))
+                      for q in QUESTIONS[:own]}
+
+    def add(self, strain: float, stress: float, seconds: float) -> None:
+        for question, rule in self.rules.items():
+            if question not in self.seconds and rule.add(strain, stress):
+                self.seconds[question] = seconds
+
+    def finish(self, seconds: float) -> dict[str, float]:
+        """{question: s} for every question up to the run's own (those a shorter run
+        would not have stopped for yet end where this one did)."""
+        return {q: self.seconds.get(q, seconds)
+                for q in (*self.rules, self.loading.deliver)}
 
 
 def expected_final_strain(loading: Loading) -> float:

@@ -75,7 +75,11 @@ def study_row(label: str, roles, spec: SpecimenSpec, summary: dict,
     max_strain = spec.loading.max_strain
     setup = s["wall_time_s"] - s["solve_time_s"]
     fraction = {q: metrics.step_fraction(curve, q, max_strain) for q in metrics.QUESTIONS}
-    measured = {q: setup + s["solve_time_s"] * fraction[q] for q in metrics.QUESTIONS}
+    # the run's own clock where it has one: an implicit run's step counts mix Newton
+    # iterations with the much cheaper relaxation steps of its fallbacks
+    clock = s.get("solve_time_by_question_s") or {}
+    measured = {q: setup + clock[q] if q in clock else setup + s["solve_time_s"] * fraction[q]
+                for q in metrics.QUESTIONS}
     updates = s["steps"] * s["n_springs"]
     return {
         "label": label, "factor": factor_of(roles), "roles": list(roles),

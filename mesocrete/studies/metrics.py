@@ -12,8 +12,10 @@ Questions and the quantity each is judged by:
 The solver's path does not depend on `loading.deliver`, only where it stops, so the
 curve a 'peak' or 'modulus' run returns is the first rows of a 'full' run's curve;
 `truncate` cuts a full curve where the solver would have stopped, with the solver's own
-stop rule (mechanics.stop_rule). The time such a
-run would take is estimated from the relaxation steps spent up to that row.
+stop rule (mechanics.stop_rule). The time such a run would take is measured by the run
+itself (summary 'solve_time_by_question_s', stop_rule.QuestionClock); the share of the
+relaxation steps up to that row (`step_fraction`) stands in for runs archived before it,
+and is what the study's work-based ranking of explicit runs uses.
 """
 
 from __future__ import annotations
@@ -21,10 +23,9 @@ from __future__ import annotations
 import numpy as np
 
 from .. import analysis
-from ..mechanics.stop_rule import StopRule
+from ..mechanics.stop_rule import QUESTIONS, StopRule
 from ..spec import Loading
 
-QUESTIONS = ("modulus", "peak", "full")
 #: The quantity (metric name) that decides each question.
 QUESTION_METRIC = {"modulus": "modulus_error", "peak": "strength_error", "full": "curve_error"}
 #: The error a recommended setting must stay below in its question's quantity (-).

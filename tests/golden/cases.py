@@ -30,8 +30,8 @@ CASES = {method: {**SPEC, "solver": {"method": method}} for method in ("explicit
 
 #: Summary entries that are not numerics: timings, and the cache key's two halves (the
 #: version is stored beside the numbers; a new spec hash is a new key, never a stale one).
-NOT_NUMERICS = ("wall_time_s", "mesh_time_s", "solve_time_s", "spring_updates_per_s",
-                "version", "spec_hash")
+NOT_NUMERICS = ("wall_time_s", "mesh_time_s", "solve_time_s", "solve_time_by_question_s",
+                "spring_updates_per_s", "version", "spec_hash")
 
 #: Results are deterministic and independent of the thread count (fixed-order gathers):
 #: anything above rounding noise is a change. Near-zero entries of a curve column are

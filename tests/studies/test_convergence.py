@@ -171,3 +171,24 @@ def test_cli_writes_the_study(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "Pareto front" in printed and "Mesh-resolution dependence" in printed
     assert (tmp_path / "out" / "convergence.html").stat().st_size > 1e6   # self-contained
+
+
+def test_a_question_is_timed_by_the_run_s_own_clock_where_it_has_one():
+    # An implicit run's step counts mix Newton iterations with its fallbacks' relaxation
+    # steps, so the share of the steps is no measure of its time to a question.
+    from mesocrete.simulation import simulate
+    from mesocrete.studies.convergence import study_row
+
+    spec = SpecimenSpec.model_validate({**TINY, "loading": {"n_frames": 0},
+                                        "solver": {"method": "implicit"}})
+    result = simulate(spec)
+    summary = dict(result.summary)
+    setup = summary["wall_time_s"] - summary["solve_time_s"]
+    row = study_row("implicit", ("method",), spec, summary, result.curve)
+    for question, seconds in summary["solve_time_by_question_s"].items():
+        assert row[f"measured_time_{question}_s"] == pytest.approx(setup + seconds)
+    # a run archived before the clock existed: the share of its steps stands in
+    del summary["solve_time_by_question_s"]
+    row = study_row("implicit", ("method",), spec, summary, result.curve)
+    peak = metrics.step_fraction(result.curve, "peak", spec.loading.max_strain)
+    assert row["measured_time_peak_s"] == pytest.approx(setup + summary["solve_time_s"] * peak)

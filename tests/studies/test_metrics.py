@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from mesocrete.mechanics.stop_rule import QuestionClock
 from mesocrete.simulation import simulate
 from mesocrete.spec import SpecimenSpec
 from mesocrete.studies import metrics
@@ -88,3 +89,28 @@ def test_errors_are_relative():
 def test_unknown_question():
     with pytest.raises(ValueError, match="deliver"):
         metrics.stop_row(_curve([1e-4], [1.0]), "energy", 0.01)
+
+
+def test_the_run_clocks_each_question_at_the_row_a_shorter_run_stops_at(runs):
+    """stop_rule.QuestionClock fed the full curve, with each row's index as its time,
+    lands on metrics.stop_row for every question: the study's time per question is taken
+    where the shorter run would really have stopped."""
+    full = runs["full"].curve
+    loading = _spec("full").loading
+    clock = QuestionClock(loading)
+    for i, (strain, stress) in enumerate(zip(full["strain"], full["stress_mpa"])):
+        clock.add(float(strain), float(stress), float(i))
+    rows = clock.finish(float(len(full["strain"]) - 1))
+    assert rows == {q: metrics.stop_row(full, q, loading.max_strain) for q in metrics.QUESTIONS}
+    assert rows["modulus"] < rows["peak"] < rows["full"]
+
+
+@pytest.mark.parametrize("deliver", ["modulus", "peak", "full"])
+def test_a_run_reports_the_time_of_each_question_it_answers(runs, deliver):
+    summary = runs[deliver].summary
+    clock = summary["solve_time_by_question_s"]
+    answered = metrics.QUESTIONS[: metrics.QUESTIONS.index(deliver) + 1]
+    assert tuple(clock) == answered
+    times = [clock[q] for q in answered]
+    assert 0 < times[0] and times == sorted(times)
+    assert clock[deliver] == summary["solve_time_s"]
