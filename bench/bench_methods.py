@@ -4,9 +4,10 @@ solver.method 'explicit' and 'implicit' in one process, after warm_up (compile e
 Per row: wall time (median of `repeats`), the ratio to the explicit run of the same
 specimen in this run, peak stress and strain at peak, passes over the springs, and for the
 implicit method its Newton/linear iterations, factorizations, cuts and the increments the
-explicit method had to settle. Two longer studies run from the command line (USAGE):
-full curves against the cell count (`full-scaling`) and presets to the peak over seeds
-against a tight reference (`peak-seeds`).
+explicit method had to settle. Three longer studies run from the command line (USAGE):
+full curves against the cell count (`full-scaling`), presets to the peak over seeds
+against a tight reference (`peak-seeds`), and full curves over seeds with the implicit
+method at coarser increments (`full-seeds`).
 """
 
 from __future__ import annotations
@@ -18,6 +19,8 @@ from bench.table import Row
 from mesocrete import preset
 from mesocrete.simulation import simulate, warm_up
 from mesocrete.spec import SpecimenSpec
+from mesocrete.studies import metrics
+from mesocrete.studies.grid import METHOD_INCREMENT_FACTOR
 
 #: (label, preset, loading.deliver): small enough for `make bench` on 2 cores.
 CASES = (("C3 to the peak", "C3", "peak"), ("C2 to the peak", "C2", "peak"))
@@ -148,8 +151,56 @@ def peak_seed_rows(presets, seeds: int, on_row=None) -> list[Row]:
     return out
 
 
+#: Full curves whose reference (the explicit method at 1e-5) would take too long: their
+#: errors are against the explicit preset (C1: about 20 minutes against 6).
+NO_FULL_REFERENCE = ("C1",)
+
+
+def full_seed_rows(presets, seeds: int, on_row=None) -> list[Row]:
+    """Each preset's full curve on seeds 0..seeds-1: the explicit preset (the baseline),
+    the implicit method at METHOD_INCREMENT_FACTOR × the increments, and the reference
+    (the explicit method at tolerance 1e-6 for C3, 1e-5 otherwise; none for
+    NO_FULL_REFERENCE); one run each, solve time, errors by metrics.errors. About 5
+    minutes per C2 seed: `python -m bench.bench_methods full-seeds C3,C2 3`."""
+    out = []
+    for name in presets:
+        for seed in range(seeds):
+            base = preset(name).with_seed(seed).with_values({"loading.n_frames": 0})
+            coarse = {"solver.method": "implicit",
+                      "loading.strain_increment":
+                          METHOD_INCREMENT_FACTOR * base.loading.strain_increment,
+                      "loading.min_strain_increment":
+                          METHOD_INCREMENT_FACTOR * base.loading.min_strain_increment}
+            settings = [("explicit preset", {"solver.method": "explicit"}),
+                        (f"implicit, increments x{METHOD_INCREMENT_FACTOR:g}", coarse)]
+            if name not in NO_FULL_REFERENCE:
+                tolerance = 1e-6 if name == "C3" else 1e-5
+                settings.append((f"reference, explicit at tolerance {tolerance:g}",
+                                 {"solver.method": "explicit", "solver.tolerance": tolerance}))
+            runs = {label: simulate(base.with_values(values)) for label, values in settings}
+            baseline = runs["explicit preset"].summary["solve_time_s"]
+            against = "explicit preset" if name in NO_FULL_REFERENCE else "reference"
+            reference = runs["explicit preset" if name in NO_FULL_REFERENCE else settings[-1][0]]
+            for label, result in runs.items():
+                s = result.summary
+                found = metrics.errors(result.curve, reference.curve, base.loading.max_strain)
+                note = (f"strength / strain at peak / curve {100 * found['strength_error']:.2f}"
+                        f" / {100 * found['peak_strain_error']:.2f} / "
+                        f"{100 * found['curve_error']:.2f} % from the {against}; "
+                        f"{s['n_increments']} increments")
+                if label.startswith("implicit"):
+                    note += _implicit_work(s)
+                out.append(Row("methods", f"{name} seed {seed} full curve, {label}",
+                               s["solve_time_s"], "s", s["solve_time_s"] / baseline,
+                               note + "; ratio vs the explicit preset, same run"))
+                if on_row is not None:
+                    on_row(out[-1])
+    return out
+
+
 USAGE = """usage: python -m bench.bench_methods full-scaling CELL_MM [CELL_MM ...]
-       python -m bench.bench_methods peak-seeds PRESETS [SEEDS]   (e.g. C2,C1 3)"""
+       python -m bench.bench_methods peak-seeds PRESETS [SEEDS]   (e.g. C2,C1 3)
+       python -m bench.bench_methods full-seeds PRESETS [SEEDS]   (e.g. C3,C2 3)"""
 
 if __name__ == "__main__":
     import sys
@@ -157,7 +208,8 @@ if __name__ == "__main__":
     from bench.table import machine, markdown
 
     command, arguments = (sys.argv[1], sys.argv[2:]) if len(sys.argv) > 1 else ("", [])
-    if command not in ("full-scaling", "peak-seeds") or command == "peak-seeds" and not arguments:
+    by_seed = {"peak-seeds": peak_seed_rows, "full-seeds": full_seed_rows}
+    if command not in ("full-scaling", *by_seed) or command in by_seed and not arguments:
         sys.exit(USAGE)
     warm_up()
     print(machine(), flush=True)
@@ -168,6 +220,6 @@ if __name__ == "__main__":
         sizes = [float(a) for a in arguments] or [4.0, 2.0]
         measured = scaling_rows(sizes, "full", on_row=printed)
     else:
-        measured = peak_seed_rows(arguments[0].split(","), int((arguments[1:] or ["3"])[0]),
-                                  on_row=printed)
+        measured = by_seed[command](arguments[0].split(","),
+                                    int((arguments[1:] or ["3"])[0]), on_row=printed)
     print(markdown(measured))
