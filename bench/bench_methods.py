@@ -114,6 +114,16 @@ PEAK_SETTINGS = (
 REFERENCE_TOLERANCE = {"C1": 1e-5}
 
 
+def _seed_row(case: str, summary: dict, baseline_s: float, note: str) -> Row:
+    """One run of a seed study: its solve time, the ratio to the explicit preset's, the
+    note and, for the implicit method, its work."""
+    if summary["method"] == "implicit":
+        note += _implicit_work(summary)
+    solve = summary["solve_time_s"]
+    return Row("methods", case, solve, "s", solve / baseline_s,
+               note + "; ratio vs the explicit preset, same run")
+
+
 def peak_seed_rows(presets, seeds: int, on_row=None) -> list[Row]:
     """Each preset to its peak on seeds 0..seeds-1 with PEAK_SETTINGS and the reference
     (the explicit method at REFERENCE_TOLERANCE, else 1e-6); one run each, solve time.
@@ -134,18 +144,14 @@ def peak_seed_rows(presets, seeds: int, on_row=None) -> list[Row]:
             baseline = runs[PEAK_SETTINGS[0][0]]["solve_time_s"]
             reference = runs[settings[-1][0]]
             for label, summary in runs.items():
-                solve = summary["solve_time_s"]
                 strength = summary["peak_stress_mpa"] / reference["peak_stress_mpa"] - 1
                 strain = summary["strain_at_peak"] / reference["strain_at_peak"] - 1
                 note = (f"peak {summary['peak_stress_mpa']:.3f} MPa at "
                         f"{summary['strain_at_peak']:.6f} ({100 * strength:+.2f} %, "
                         f"{100 * strain:+.2f} % from the reference); "
                         f"{summary['n_increments']} increments")
-                if label.startswith("implicit"):
-                    note += _implicit_work(summary)
-                out.append(Row("methods", f"{name} seed {seed} to the peak, {label}", solve,
-                               "s", solve / baseline,
-                               note + "; ratio vs the explicit preset, same run"))
+                out.append(_seed_row(f"{name} seed {seed} to the peak, {label}", summary,
+                                     baseline, note))
                 if on_row is not None:
                     on_row(out[-1])
     return out
@@ -188,11 +194,8 @@ def full_seed_rows(presets, seeds: int, on_row=None) -> list[Row]:
                         f" / {100 * found['peak_strain_error']:.2f} / "
                         f"{100 * found['curve_error']:.2f} % from the {against}; "
                         f"{s['n_increments']} increments")
-                if label.startswith("implicit"):
-                    note += _implicit_work(s)
-                out.append(Row("methods", f"{name} seed {seed} full curve, {label}",
-                               s["solve_time_s"], "s", s["solve_time_s"] / baseline,
-                               note + "; ratio vs the explicit preset, same run"))
+                out.append(_seed_row(f"{name} seed {seed} full curve, {label}", s, baseline,
+                                     note))
                 if on_row is not None:
                     on_row(out[-1])
     return out
