@@ -174,7 +174,16 @@ class TcpProxy:
         except OSError:
             pass
         finally:
+            # shutdown before close: the other direction's pump may be blocked in recv on
+            # one of these sockets, and a bare close() from here neither wakes it nor sends
+            # the peer a FIN (the blocked call keeps the connection open). A client of the
+            # proxy then waited for ever on a cut connection, at random (a work-horse in
+            # its progress commit after cut(): test_faults, 1 run in ~10 under load).
             for sock in (source, target):
+                try:
+                    sock.shutdown(socket.SHUT_RDWR)
+                except OSError:
+                    pass
                 try:
                     sock.close()
                 except OSError:
