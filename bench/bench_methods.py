@@ -20,7 +20,7 @@ from mesocrete import preset
 from mesocrete.simulation import simulate, warm_up
 from mesocrete.spec import SpecimenSpec
 from mesocrete.studies import metrics
-from mesocrete.studies.grid import METHOD_INCREMENT_FACTOR
+from mesocrete.studies.grid import METHOD_INCREMENT_FACTOR, with_setting
 
 #: (label, preset, loading.deliver): small enough for `make bench` on 2 cores.
 CASES = (("C3 to the peak", "C3", "peak"), ("C2 to the peak", "C2", "peak"))
@@ -172,21 +172,20 @@ def full_seed_rows(presets, seeds: int, on_row=None) -> list[Row]:
     for name in presets:
         for seed in range(seeds):
             base = preset(name).with_seed(seed).with_values({"loading.n_frames": 0})
-            coarse = {"solver.method": "implicit",
-                      "loading.strain_increment":
-                          METHOD_INCREMENT_FACTOR * base.loading.strain_increment,
-                      "loading.min_strain_increment":
-                          METHOD_INCREMENT_FACTOR * base.loading.min_strain_increment}
-            settings = [("explicit preset", {"solver.method": "explicit"}),
-                        (f"implicit, increments x{METHOD_INCREMENT_FACTOR:g}", coarse)]
+            coarse = with_setting(base, "strain_increment",
+                                  METHOD_INCREMENT_FACTOR * base.loading.strain_increment)
+            settings = {"explicit preset": base.with_values({"solver.method": "explicit"}),
+                        f"implicit, increments x{METHOD_INCREMENT_FACTOR:g}":
+                            coarse.with_values({"solver.method": "implicit"})}
+            against = "explicit preset"
             if name not in NO_FULL_REFERENCE:
                 tolerance = 1e-6 if name == "C3" else 1e-5
-                settings.append((f"reference, explicit at tolerance {tolerance:g}",
-                                 {"solver.method": "explicit", "solver.tolerance": tolerance}))
-            runs = {label: simulate(base.with_values(values)) for label, values in settings}
+                against = f"reference, explicit at tolerance {tolerance:g}"
+                settings[against] = base.with_values({"solver.method": "explicit",
+                                                      "solver.tolerance": tolerance})
+            runs = {label: simulate(spec) for label, spec in settings.items()}
             baseline = runs["explicit preset"].summary["solve_time_s"]
-            against = "explicit preset" if name in NO_FULL_REFERENCE else "reference"
-            reference = runs["explicit preset" if name in NO_FULL_REFERENCE else settings[-1][0]]
+            reference = runs[against]
             for label, result in runs.items():
                 s = result.summary
                 found = metrics.errors(result.curve, reference.curve, base.loading.max_strain)

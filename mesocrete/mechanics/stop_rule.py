@@ -73,8 +73,8 @@ class QuestionClock:
     counts (the convergence study times each question with it)."""
 
     loading: Loading
-    rules: dict[str, StopRule] = field(default_factory=dict)
-    seconds: dict[str, float] = field(default_factory=dict)
+    rules: dict[str, StopRule] = field(init=False)
+    seconds: dict[str, float] = field(init=False, default_factory=dict)
 
     def __post_init__(self):
         own = QUESTIONS.index(self.loading.deliver)
