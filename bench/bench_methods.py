@@ -63,16 +63,18 @@ def rows(quick: bool = False, repeats: int = 3) -> list[Row]:
     return out
 
 
-def scaling_rows(cell_sizes, deliver: str = "modulus", on_row=None) -> list[Row]:
+def scaling_rows(cell_sizes, deliver: str = "modulus", on_row=None,
+                 methods=("explicit", "implicit")) -> list[Row]:
     """The C1 geometry at each cell size with both methods, one run each: the elastic
     stage ('modulus', in `make bench`) or the full curve ('full': minutes at 2 mm, so not
     in `make bench`; `python -m bench.bench_methods full-scaling 4.0 2.0`). on_row(row)
-    is called as each run ends (a 1 mm full curve takes most of an hour)."""
+    is called as each run ends (a 1 mm full curve takes most of an hour; a 0.63 mm one
+    over an hour per method, so `methods` can name one, and then no ratio is given)."""
     stage = "elastic stage" if deliver == "modulus" else "full curve"
     out = []
     for size in cell_sizes:
         baseline = None
-        for method in ("explicit", "implicit"):
+        for method in methods:
             spec = preset("C1").with_values({"geometry.cell_size_mm": size,
                                              "loading.deliver": deliver,
                                              "loading.n_frames": 0, "solver.method": method})
@@ -88,8 +90,10 @@ def scaling_rows(cell_sizes, deliver: str = "modulus", on_row=None) -> list[Row]
                          f"{summary['strain_at_peak']:.6f}")
                 if method == "implicit":
                     note += _implicit_work(summary)
+            ratio = solve / baseline if baseline else None
             out.append(Row("methods", f"C1 {stage}, {summary['n_cells']} cells, {method}",
-                           solve, "s", solve / baseline, note + "; ratio vs explicit, same run"))
+                           solve, "s", ratio,
+                           note + ("; ratio vs explicit, same run" if ratio else "")))
             if on_row is not None:
                 on_row(out[-1])
     return out
@@ -200,7 +204,7 @@ def full_seed_rows(presets, seeds: int, on_row=None) -> list[Row]:
     return out
 
 
-USAGE = """usage: python -m bench.bench_methods full-scaling CELL_MM [CELL_MM ...]
+USAGE = """usage: python -m bench.bench_methods full-scaling CELL_MM [CELL_MM ...] [--method M]
        python -m bench.bench_methods peak-seeds PRESETS [SEEDS]   (e.g. C2,C1 3)
        python -m bench.bench_methods full-seeds PRESETS [SEEDS]   (e.g. C3,C2 3)"""
 
@@ -219,8 +223,14 @@ if __name__ == "__main__":
         print(markdown([row]), flush=True)
 
     if command == "full-scaling":
+        methods = ("explicit", "implicit")
+        if "--method" in arguments:
+            at = arguments.index("--method")
+            if arguments[at + 1:at + 2] not in (["explicit"], ["implicit"]):
+                sys.exit(USAGE)
+            methods, arguments = (arguments[at + 1],), arguments[:at] + arguments[at + 2:]
         sizes = [float(a) for a in arguments] or [4.0, 2.0]
-        measured = scaling_rows(sizes, "full", on_row=printed)
+        measured = scaling_rows(sizes, "full", on_row=printed, methods=methods)
     else:
         measured = by_seed[command](arguments[0].split(","),
                                     int((arguments[1:] or ["3"])[0]), on_row=printed)
