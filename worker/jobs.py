@@ -36,6 +36,11 @@ from worker.spool import persist
 log = logging.getLogger(__name__)
 
 PROGRESS_KEYS = ("fraction", "strain", "stress_mpa", "elapsed_s", "eta_s", "stage")
+#: After a failed progress write to the archive the next one waits, twice as long after
+#: each failure up to this: a write to an archive that does not answer takes its
+#: connect_timeout (backend/core/db.py) and the solver waits with it, so a write at every
+#: interval would stall the run (a 3 s run took minutes against a silent archive).
+ARCHIVE_RETRY_MAX_S = 60.0
 
 
 def _sessions():
@@ -55,13 +60,16 @@ def _json_number(value: Any) -> Any:
 class ProgressReporter:
     """The solver's ``on_progress``: at most one write per ``interval_s`` (plus the final
     one) to ``job.meta['progress']`` and the run row. A failed progress write is logged
-    and skipped, never fatal."""
+    and skipped, never fatal; after one the archive is left alone for a while (Redis,
+    which the API reads for a running job, is still written)."""
 
     def __init__(self, job, sessions, run_id: str, interval_s: float):
         self.job, self.sessions, self.run_id, self.interval_s = job, sessions, run_id, interval_s
         self.last_write = -math.inf
         self.last: dict[str, Any] | None = None
         self.writes = 0
+        self.archive_failures = 0
+        self.archive_retry_at = -math.inf
 
     def __call__(self, progress: dict[str, Any]) -> None:
         self.last = {k: _json_number(progress.get(k)) for k in PROGRESS_KEYS if k in progress}
@@ -83,11 +91,19 @@ class ProgressReporter:
                 self.job.save_meta()
             except RedisError as exc:
                 log.warning("run %s: progress to Redis failed: %s", self.run_id, exc)
+        if time.monotonic() < self.archive_retry_at:
+            return
         try:
             with self.sessions() as session:
                 crud.update_progress(session, run_id=self.run_id, progress=progress)
+            self.archive_failures = 0
         except SQLAlchemyError as exc:
-            log.warning("run %s: progress to the archive failed: %s", self.run_id, exc)
+            wait_s = min(self.interval_s * 2 ** min(self.archive_failures, 30),
+                         ARCHIVE_RETRY_MAX_S)
+            self.archive_failures += 1
+            self.archive_retry_at = time.monotonic() + wait_s
+            log.warning("run %s: progress to the archive failed (next try in %.1f s): %s",
+                        self.run_id, wait_s, exc)
 
 
 @contextlib.contextmanager

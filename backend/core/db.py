@@ -14,6 +14,18 @@ from sqlalchemy.engine import make_url
 from sqlalchemy.orm import Session, sessionmaker
 
 SQLITE_BUSY_TIMEOUT_MS = 30_000
+#: libpq options for a PostgreSQL archive (a query parameter of DATABASE_URL overrides
+#: each). psycopg has no read timeout of its own, so without them a worker or an API
+#: process waits for ever on an archive that accepts connections but never answers (a
+#: hung server: its kernel still completes the handshake) or that vanished from the
+#: network without closing (sent data never acknowledged, an idle connection never
+#: probed). With them: a connection not made within connect_timeout seconds fails,
+#: data unacknowledged for tcp_user_timeout ms ends the connection, and an idle one is
+#: probed after keepalives_idle seconds. The failure is then the archive error the
+#: callers already handle (a worker keeps its result on disk: worker/spool.py).
+POSTGRES_CONNECT_ARGS = {"connect_timeout": 10, "tcp_user_timeout": 30_000, "keepalives": 1,
+                         "keepalives_idle": 30, "keepalives_interval": 10,
+                         "keepalives_count": 3}
 
 
 def _sqlite_pragmas(dbapi_connection, _record) -> None:
@@ -115,7 +127,10 @@ def create_archive_engine(database_url: str) -> Engine:
         on_disk = url.database and url.database != ":memory:"
         _serialize_sqlite_writes(engine, f"{url.database}.writers" if on_disk else None)
         return engine
-    return create_engine(url, pool_pre_ping=True, pool_size=10, max_overflow=40)
+    defaults = {key: value for key, value in POSTGRES_CONNECT_ARGS.items()
+                if key not in url.query}
+    return create_engine(url, pool_pre_ping=True, pool_size=10, max_overflow=40,
+                         connect_args=defaults)
 
 
 @lru_cache

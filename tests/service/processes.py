@@ -111,7 +111,9 @@ class RedisServer:
 
 class TcpProxy:
     """A loopback TCP proxy to `target_port` that can be cut (listener closed, every
-    connection dropped: clients get refused or reset) and restored on the same port."""
+    connection dropped: clients get refused or reset) and restored on the same port, or
+    started silent: it accepts connections and never answers (a server whose process
+    hangs while its kernel still completes the handshake)."""
 
     def __init__(self, target_port: int):
         self.target_port = target_port
@@ -120,13 +122,16 @@ class TcpProxy:
         self._sockets: set[socket.socket] = set()
         self._lock = threading.Lock()
 
-    def start(self) -> None:
+    def start(self, *, silent: bool = False) -> None:
+        if self._listener is not None:
+            self.cut()
         listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         listener.bind(("127.0.0.1", self.port))
         listener.listen(64)
         self._listener = listener
-        threading.Thread(target=self._accept, args=(listener,), daemon=True).start()
+        threading.Thread(target=self._accept, args=(listener, silent),
+                         daemon=True).start()
 
     def cut(self) -> None:
         listener, self._listener = self._listener, None
@@ -145,12 +150,19 @@ class TcpProxy:
                 sock.close()
             self._sockets.clear()
 
-    def _accept(self, listener: socket.socket) -> None:
+    def _accept(self, listener: socket.socket, silent: bool) -> None:
         while True:
             try:
                 client, _ = listener.accept()
             except OSError:
                 return                                   # cut
+            if silent:
+                with self._lock:                         # held open, never answered
+                    if self._listener is not listener:
+                        client.close()
+                        return
+                    self._sockets.add(client)
+                continue
             try:
                 server = socket.create_connection(("127.0.0.1", self.target_port), timeout=5)
             except OSError:

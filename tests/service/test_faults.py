@@ -1,8 +1,9 @@
 """Faults caused against the real processes, with nothing lost (the table in
 docs/SERVICE.md comes from these tests):
 
-- the archive unreachable when a worker finishes (PostgreSQL behind a proxy we cut):
-  bounded retries, the result kept on the worker's disk, recorded when the archive is back;
+- the archive unreachable when a worker finishes (PostgreSQL behind a proxy we cut, or
+  that accepts connections and never answers): bounded retries, the result kept on the
+  worker's disk, recorded when the archive is back;
 - Redis restarted (a redis-server of our own) while runs are queued: with its append-only
   file the runs run; without persistence they are reported failed within a bounded time;
 - four workers finishing at once, every job enqueued twice: every result stored once;
@@ -13,13 +14,17 @@ from __future__ import annotations
 
 import os
 import signal
+import time
 
 import pytest
 from fastapi.testclient import TestClient
 from rq import Worker
 
+from sqlalchemy import text
+from sqlalchemy.exc import OperationalError
+
 from backend import crud
-from backend.core.db import session_factory
+from backend.core.db import POSTGRES_CONNECT_ARGS, create_archive_engine, session_factory
 
 from .conftest import SMALL_SPEC, retire_runs, service_env, spec_variant, submit
 from .processes import RedisServer, TcpProxy, alive, children, start_worker, stop, wait_for
@@ -71,14 +76,39 @@ def _wait_for_workers(queue, n: int) -> None:
              WORKER_START_S, f"{n} worker(s) to register")
 
 
+def test_an_archive_that_never_answers_fails_a_connection_in_bounded_time(postgres_url):
+    """psycopg has no read timeout: without connect_timeout a connection to a server
+    that accepts and never answers waits for ever (backend/core/db.py)."""
+    proxy = TcpProxy(5432)
+    proxy.start()
+    via_proxy = postgres_url.replace("127.0.0.1:5432", f"127.0.0.1:{proxy.port}")
+    try:
+        with create_archive_engine(via_proxy).connect() as connection:   # answering
+            assert connection.execute(text("SELECT 1")).scalar() == 1
+        proxy.start(silent=True)
+        for url, bound_s in ((via_proxy, POSTGRES_CONNECT_ARGS["connect_timeout"]),
+                             (via_proxy + "?connect_timeout=1", 1)):  # the URL's own wins
+            engine = create_archive_engine(url)
+            started = time.monotonic()
+            with pytest.raises(OperationalError, match="timeout"):
+                engine.connect()
+            assert time.monotonic() - started < bound_s + 3
+            engine.dispose()
+    finally:
+        proxy.cut()
+
+
+@pytest.mark.parametrize("fault, runs", [("refused", 3), ("silent", 1)])
 def test_archive_unreachable_when_a_worker_finishes(private_postgres_url, redis_url,
-                                                    queue_name, tmp_path, app_on):
+                                                    queue_name, tmp_path, app_on, fault, runs):
     from backend.migrate import upgrade
 
     upgrade(private_postgres_url)
     proxy = TcpProxy(5432)
     proxy.start()
     via_proxy = private_postgres_url.replace("127.0.0.1:5432", f"127.0.0.1:{proxy.port}")
+    if fault == "silent":          # a silent archive costs connect_timeout per attempt
+        via_proxy += "?connect_timeout=2"
     spool_dir = tmp_path / "spool"
     worker = start_worker(database_url=via_proxy, redis_url=redis_url, queue_name=queue_name,
                           log_path=tmp_path / "worker.log", SPOOL_DIR=str(spool_dir),
@@ -87,14 +117,18 @@ def test_archive_unreachable_when_a_worker_finishes(private_postgres_url, redis_
     app, client = app_on(private_postgres_url, redis_url)
     try:
         _wait_for_workers(app.state.queue, 1)
-        for _ in range(3):
+        for _ in range(runs):
             run_id = submit(client, spec_variant(MEDIUM_SPEC))["id"]
             wait_for(lambda: _status(client, run_id)["status"] == "running", 60,
                      "the run to start", interval=0.02)
-            # Freeze the work-horse mid-run, cut the archive, let it finish: it cannot store.
+            # Freeze the work-horse mid-run, cut or silence the archive, let it finish:
+            # it cannot store.
             horse = children(worker.pid)[0]
             os.kill(horse, signal.SIGSTOP)
-            proxy.cut()
+            if fault == "refused":
+                proxy.cut()
+            else:
+                proxy.start(silent=True)
             os.kill(horse, signal.SIGCONT)
             # (the run finishes computing first: minutes when the other test process is busy)
             spooled = wait_for(lambda: list(spool_dir.glob("*.zip")), 240, "the result spooled")
@@ -107,7 +141,8 @@ def test_archive_unreachable_when_a_worker_finishes(private_postgres_url, redis_
             assert not list(spool_dir.iterdir())
             assert _status(client, run_id)["summary"]["peak_stress_mpa"] > 0
         log = (tmp_path / "worker.log").read_text()
-        assert log.count("kept in") == 3 and log.count("spooled result stored") == 3, log[-3000:]
+        assert log.count("kept in") == runs and log.count("spooled result stored") == runs, \
+            log[-3000:]
     finally:
         stop(worker)
         proxy.cut()
