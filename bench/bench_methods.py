@@ -66,11 +66,12 @@ def rows(quick: bool = False, repeats: int = 3) -> list[Row]:
 def scaling_rows(cell_sizes, deliver: str = "modulus", on_row=None,
                  methods=("explicit", "implicit")) -> list[Row]:
     """The C1 geometry at each cell size with both methods, one run each: the elastic
-    stage ('modulus', in `make bench`) or the full curve ('full': minutes at 2 mm, so not
-    in `make bench`; `python -m bench.bench_methods full-scaling 4.0 2.0`). on_row(row)
+    stage ('modulus', in `make bench`), the curve to the peak ('peak') or the full curve
+    ('full': minutes at 2 mm, so not in `make bench`; `python -m bench.bench_methods
+    full-scaling 4.0 2.0`, `peak-scaling`). on_row(row)
     is called as each run ends (a 1 mm full curve takes most of an hour; a 0.63 mm one
     over an hour per method, so `methods` can name one, and then no ratio is given)."""
-    stage = "elastic stage" if deliver == "modulus" else "full curve"
+    stage = {"modulus": "elastic stage", "peak": "to the peak"}.get(deliver, "full curve")
     out = []
     for size in cell_sizes:
         baseline = None
@@ -205,6 +206,7 @@ def full_seed_rows(presets, seeds: int, on_row=None) -> list[Row]:
 
 
 USAGE = """usage: python -m bench.bench_methods full-scaling CELL_MM [CELL_MM ...] [--method M]
+       python -m bench.bench_methods peak-scaling CELL_MM [CELL_MM ...] [--method M]
        python -m bench.bench_methods peak-seeds PRESETS [SEEDS]   (e.g. C2,C1 3)
        python -m bench.bench_methods full-seeds PRESETS [SEEDS]   (e.g. C3,C2 3)"""
 
@@ -215,14 +217,15 @@ if __name__ == "__main__":
 
     command, arguments = (sys.argv[1], sys.argv[2:]) if len(sys.argv) > 1 else ("", [])
     by_seed = {"peak-seeds": peak_seed_rows, "full-seeds": full_seed_rows}
-    if command not in ("full-scaling", *by_seed) or command in by_seed and not arguments:
+    by_size = {"full-scaling": "full", "peak-scaling": "peak"}
+    if command not in (*by_size, *by_seed) or command in by_seed and not arguments:
         sys.exit(USAGE)
     warm_up()
     print(machine(), flush=True)
     def printed(row):   # each run as it ends: the C1 runs take minutes
         print(markdown([row]), flush=True)
 
-    if command == "full-scaling":
+    if command in by_size:
         methods = ("explicit", "implicit")
         if "--method" in arguments:
             at = arguments.index("--method")
@@ -230,7 +233,7 @@ if __name__ == "__main__":
                 sys.exit(USAGE)
             methods, arguments = (arguments[at + 1],), arguments[:at] + arguments[at + 2:]
         sizes = [float(a) for a in arguments] or [4.0, 2.0]
-        measured = scaling_rows(sizes, "full", on_row=printed, methods=methods)
+        measured = scaling_rows(sizes, by_size[command], on_row=printed, methods=methods)
     else:
         measured = by_seed[command](arguments[0].split(","),
                                     int((arguments[1:] or ["3"])[0]), on_row=printed)
