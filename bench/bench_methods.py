@@ -64,7 +64,7 @@ def rows(quick: bool = False, repeats: int = 3) -> list[Row]:
 
 
 def scaling_rows(cell_sizes, deliver: str = "modulus", on_row=None,
-                 methods=("explicit", "implicit")) -> list[Row]:
+                 methods=("explicit", "implicit"), seed: int = 0) -> list[Row]:
     """The C1 geometry at each cell size with both methods, one run each: the elastic
     stage ('modulus', in `make bench`), the curve to the peak ('peak') or the full curve
     ('full': minutes at 2 mm, so not in `make bench`; `python -m bench.bench_methods
@@ -76,7 +76,7 @@ def scaling_rows(cell_sizes, deliver: str = "modulus", on_row=None,
     for size in cell_sizes:
         baseline = None
         for method in methods:
-            spec = preset("C1").with_values({"geometry.cell_size_mm": size,
+            spec = preset("C1").with_seed(seed).with_values({"geometry.cell_size_mm": size,
                                              "loading.deliver": deliver,
                                              "loading.n_frames": 0, "solver.method": method})
             started = time.perf_counter()
@@ -91,8 +91,9 @@ def scaling_rows(cell_sizes, deliver: str = "modulus", on_row=None,
                          f"{summary['strain_at_peak']:.6f}")
                 if method == "implicit":
                     note += _implicit_work(summary)
-            ratio = solve / baseline if baseline else None
-            out.append(Row("methods", f"C1 {stage}, {summary['n_cells']} cells, {method}",
+            ratio = solve / baseline if len(methods) > 1 else None
+            label = f"C1 {stage}, {summary['n_cells']} cells" + (f", seed {seed}" if seed else "")
+            out.append(Row("methods", f"{label}, {method}",
                            solve, "s", ratio,
                            note + ("; ratio vs explicit, same run" if ratio else "")))
             if on_row is not None:
@@ -205,8 +206,8 @@ def full_seed_rows(presets, seeds: int, on_row=None) -> list[Row]:
     return out
 
 
-USAGE = """usage: python -m bench.bench_methods full-scaling CELL_MM [CELL_MM ...] [--method M]
-       python -m bench.bench_methods peak-scaling CELL_MM [CELL_MM ...] [--method M]
+USAGE = """usage: python -m bench.bench_methods full-scaling CELL_MM [CELL_MM ...] [--method M] [--seed N]
+       python -m bench.bench_methods peak-scaling CELL_MM [CELL_MM ...] [--method M] [--seed N]
        python -m bench.bench_methods peak-seeds PRESETS [SEEDS]   (e.g. C2,C1 3)
        python -m bench.bench_methods full-seeds PRESETS [SEEDS]   (e.g. C3,C2 3)"""
 
@@ -226,14 +227,21 @@ if __name__ == "__main__":
         print(markdown([row]), flush=True)
 
     if command in by_size:
-        methods = ("explicit", "implicit")
-        if "--method" in arguments:
-            at = arguments.index("--method")
-            if arguments[at + 1:at + 2] not in (["explicit"], ["implicit"]):
-                sys.exit(USAGE)
-            methods, arguments = (arguments[at + 1],), arguments[:at] + arguments[at + 2:]
+        options = {"--method": "explicit,implicit", "--seed": "0"}
+        for option in options:
+            if option in arguments:
+                at = arguments.index(option)
+                if at + 1 >= len(arguments):
+                    sys.exit(USAGE)
+                options[option] = arguments[at + 1]
+                arguments = arguments[:at] + arguments[at + 2:]
+        asked = set(options["--method"].split(","))
+        if not asked <= {"explicit", "implicit"}:
+            sys.exit(USAGE)
+        methods = tuple(m for m in ("explicit", "implicit") if m in asked)  # baseline first
         sizes = [float(a) for a in arguments] or [4.0, 2.0]
-        measured = scaling_rows(sizes, by_size[command], on_row=printed, methods=methods)
+        measured = scaling_rows(sizes, by_size[command], on_row=printed, methods=methods,
+                                seed=int(options["--seed"]))
     else:
         measured = by_seed[command](arguments[0].split(","),
                                     int((arguments[1:] or ["3"])[0]), on_row=printed)
