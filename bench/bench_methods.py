@@ -76,9 +76,9 @@ def scaling_rows(cell_sizes, deliver: str = "modulus", on_row=None,
     for size in cell_sizes:
         baseline = None
         for method in methods:
-            spec = preset("C1").with_seed(seed).with_values({"geometry.cell_size_mm": size,
-                                             "loading.deliver": deliver,
-                                             "loading.n_frames": 0, "solver.method": method})
+            spec = preset("C1").with_seed(seed).with_values({
+                "geometry.cell_size_mm": size, "loading.deliver": deliver,
+                "loading.n_frames": 0, "solver.method": method})
             started = time.perf_counter()
             summary = simulate(spec).summary
             wall = time.perf_counter() - started
