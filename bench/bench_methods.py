@@ -4,8 +4,9 @@ solver.method 'explicit' and 'implicit' in one process, after warm_up (compile e
 Per row: wall time (median of `repeats`), the ratio to the explicit run of the same
 specimen in this run, peak stress and strain at peak, passes over the springs, and for the
 implicit method its Newton/linear iterations, factorizations, cuts and the increments the
-explicit method had to settle. Three longer studies run from the command line (USAGE):
-full curves against the cell count (`full-scaling`), presets to the peak over seeds
+explicit method had to settle. Longer studies run from the command line (`--help`):
+full curves and curves to the peak against the cell count (`full-scaling`,
+`peak-scaling`), presets to the peak over seeds
 against a tight reference (`peak-seeds`), and full curves over seeds with the implicit
 method at coarser increments (`full-seeds`).
 """
@@ -206,43 +207,41 @@ def full_seed_rows(presets, seeds: int, on_row=None) -> list[Row]:
     return out
 
 
-USAGE = """usage: python -m bench.bench_methods full-scaling CELL_MM [CELL_MM ...] [--method M] [--seed N]
-       python -m bench.bench_methods peak-scaling CELL_MM [CELL_MM ...] [--method M] [--seed N]
-       python -m bench.bench_methods peak-seeds PRESETS [SEEDS]   (e.g. C2,C1 3)
-       python -m bench.bench_methods full-seeds PRESETS [SEEDS]   (e.g. C3,C2 3)"""
+def _arguments():
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="python -m bench.bench_methods",
+                                     description=__doc__.splitlines()[0])
+    commands = parser.add_subparsers(dest="command", required=True)
+    for name, what in (("full-scaling", "full curves"), ("peak-scaling", "curves to the peak")):
+        by_size = commands.add_parser(name, help=f"{what} of the C1 geometry per cell size")
+        by_size.add_argument("cell_mm", type=float, nargs="*", default=[4.0, 2.0])
+        by_size.add_argument("--method", choices=("explicit", "implicit"),
+                             help="run one method only (no ratio then)")
+        by_size.add_argument("--seed", type=int, default=0)
+    for name, example in (("peak-seeds", "C2,C1"), ("full-seeds", "C3,C2")):
+        by_seed = commands.add_parser(name, help=f"presets over seeds, e.g. {example} 3")
+        by_seed.add_argument("presets", type=lambda text: text.split(","))
+        by_seed.add_argument("seeds", type=int, nargs="?", default=3)
+    return parser.parse_args()
+
 
 if __name__ == "__main__":
-    import sys
-
     from bench.table import machine, markdown
 
-    command, arguments = (sys.argv[1], sys.argv[2:]) if len(sys.argv) > 1 else ("", [])
-    by_seed = {"peak-seeds": peak_seed_rows, "full-seeds": full_seed_rows}
-    by_size = {"full-scaling": "full", "peak-scaling": "peak"}
-    if command not in (*by_size, *by_seed) or command in by_seed and not arguments:
-        sys.exit(USAGE)
+    arguments = _arguments()
     warm_up()
     print(machine(), flush=True)
     def printed(row):   # each run as it ends: the C1 runs take minutes
         print(markdown([row]), flush=True)
 
-    if command in by_size:
-        options = {"--method": "explicit,implicit", "--seed": "0"}
-        for option in options:
-            if option in arguments:
-                at = arguments.index(option)
-                if at + 1 >= len(arguments):
-                    sys.exit(USAGE)
-                options[option] = arguments[at + 1]
-                arguments = arguments[:at] + arguments[at + 2:]
-        asked = set(options["--method"].split(","))
-        if not asked <= {"explicit", "implicit"}:
-            sys.exit(USAGE)
-        methods = tuple(m for m in ("explicit", "implicit") if m in asked)  # baseline first
-        sizes = [float(a) for a in arguments] or [4.0, 2.0]
-        measured = scaling_rows(sizes, by_size[command], on_row=printed, methods=methods,
-                                seed=int(options["--seed"]))
+    if arguments.command.endswith("-scaling"):
+        deliver = "full" if arguments.command == "full-scaling" else "peak"
+        methods = (arguments.method,) if arguments.method else ("explicit", "implicit")
+        measured = scaling_rows(arguments.cell_mm, deliver, on_row=printed, methods=methods,
+                                seed=arguments.seed)
     else:
-        measured = by_seed[command](arguments[0].split(","),
-                                    int((arguments[1:] or ["3"])[0]), on_row=printed)
+        by_seed = {"peak-seeds": peak_seed_rows, "full-seeds": full_seed_rows}
+        measured = by_seed[arguments.command](arguments.presets, arguments.seeds,
+                                              on_row=printed)
     print(markdown(measured))

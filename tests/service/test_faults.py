@@ -19,7 +19,6 @@ import time
 import pytest
 from fastapi.testclient import TestClient
 from rq import Worker
-
 from sqlalchemy import text
 from sqlalchemy.exc import OperationalError
 

@@ -3,6 +3,8 @@ write, so failed ones must back off (worker/jobs.py, ProgressReporter)."""
 
 from __future__ import annotations
 
+import contextlib
+
 import pytest
 from sqlalchemy.exc import OperationalError
 
@@ -21,15 +23,7 @@ class _Archive:
         self.attempts += 1
         if not self.up:
             raise OperationalError("connect", {}, Exception("connection timeout expired"))
-
-        class _Session:
-            def __enter__(self):
-                return self
-
-            def __exit__(self, *exc):
-                return False
-
-        return _Session()
+        return contextlib.nullcontext()       # the session crud.update_progress gets
 
 
 @pytest.fixture
