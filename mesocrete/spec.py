@@ -20,6 +20,13 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 #: one run would hold a worker for hours, so the API refuses it before queueing.
 MAX_CELLS = 200_000
 
+#: 'auto' takes the implicit method for the peak of a compression specimen of at least
+#: this many (estimated) cells: there Newton's few iterations per increment beat the
+#: relaxation's slowing modes even with the increments it leaves to the explicit method
+#: (C1 geometry to the peak: 0.18-0.75x the explicit time at 20 000-50 000 cells, three
+#: seeds each; not faster at 5 000; docs/BENCHMARKS.md, "To the peak against the cell count").
+AUTO_IMPLICIT_PEAK_CELLS = 20_000
+
 #: Paper Table 1: JSCE grading, diameter (mm) -> share of the aggregate area (%).
 JSCE_GRADING: tuple[tuple[float, float], ...] = (
     (6.0, 12.0), (8.0, 14.0), (10.0, 13.0), (12.0, 11.0),
@@ -367,8 +374,10 @@ class Solver(_Model):
                     "'implicit' (Newton iteration on the sparse stiffness; "
                     "residual_tolerance) or 'auto': the one the speed-versus-error study "
                     "recommends for the question: implicit for loading.deliver "
-                    "'modulus' (5-14x faster on 1 200-50 000 cells), explicit for 'peak' "
-                    "and 'full' and wherever only it applies (docs/SOLVER.md).")
+                    "'modulus' (5-14x faster on 1 200-50 000 cells) and for the 'peak' of "
+                    f"a compression specimen of {AUTO_IMPLICIT_PEAK_CELLS:,} cells or more, "
+                    "explicit for smaller peaks, for 'full' and wherever only it applies "
+                    "(docs/SOLVER.md).")
     residual_tolerance: float = Field(
         1e-6, gt=0, le=0.1,
         description="Implicit: converged when the out-of-balance norm is below this "
@@ -572,13 +581,17 @@ class SpecimenSpec(_Model):
     def solution_method(self) -> str:
         """The method that runs: solver.method, with 'auto' resolved by the question
         (implicit for an elastic modulus, where it wins the speed-versus-error study at
-        every size measured; explicit for the peak and the full curve, where it does not,
-        and wherever only the explicit method applies)."""
+        every size measured, and for the peak of a compression specimen of
+        AUTO_IMPLICIT_PEAK_CELLS cells or more; explicit for smaller peaks and the full
+        curve, where it does not win, and wherever only the explicit method applies)."""
         method = self.solver.method
         if method != "auto":
             return method
-        return ("implicit" if self.loading.deliver == "modulus" and not self._explicit_only()
-                else "explicit")
+        if self._explicit_only():
+            return "explicit"
+        large_peak = (self.loading.deliver == "peak" and self.loading.test == "compression"
+                      and self.geometry.estimated_cells >= AUTO_IMPLICIT_PEAK_CELLS)
+        return "implicit" if self.loading.deliver == "modulus" or large_peak else "explicit"
 
     def resolved(self) -> "SpecimenSpec":
         """This spec with solver.method stated as the method that runs: what its

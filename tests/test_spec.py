@@ -7,7 +7,7 @@ from pydantic import ValidationError
 
 from mesocrete import SpecimenSpec, preset
 from mesocrete.presets import PAPER_SPECIMENS
-from mesocrete.spec import MAX_CELLS, UnknownFieldError
+from mesocrete.spec import AUTO_IMPLICIT_PEAK_CELLS, MAX_CELLS, UnknownFieldError
 
 
 def build(**sections) -> SpecimenSpec:
@@ -267,6 +267,22 @@ def test_auto_method_is_implicit_for_the_modulus_and_explicit_otherwise():
                                                 "loading.deliver": "modulus"}),
                      build(loading={"deliver": "modulus"}, solver={"kinematics": "large"})]
     assert [s.solution_method for s in only_explicit] == ["explicit"] * 3
+    # the peak of a compression specimen of AUTO_IMPLICIT_PEAK_CELLS cells or more is
+    # implicit; its full curve, a smaller peak and another test's peak stay explicit
+    large = {"width_mm": 100.0, "height_mm": 200.0, "cell_size_mm": 1.0}
+    assert build(geometry=large).geometry.estimated_cells == AUTO_IMPLICIT_PEAK_CELLS
+    assert build(geometry=large, loading={"deliver": "peak"}).solution_method == "implicit"
+    assert build(geometry={**large, "cell_size_mm": 1.01},
+                 loading={"deliver": "peak"}).solution_method == "explicit"
+    assert build(geometry=large, loading={"deliver": "full"}).solution_method == "explicit"
+    assert build(geometry={"n_cells": 50_000}, loading={"deliver": "peak"}).solution_method \
+        == "implicit"
+    for lab in ("DT", "TPB"):           # 40 000 and 35 000 cells in tension and bending
+        assert preset(lab).with_values({"geometry.cell_size_mm": 0.35 if lab == "DT" else 1.0,
+                                        "loading.deliver": "peak"}).solution_method \
+            == "explicit", lab
+    assert build(geometry=large, loading={"deliver": "peak"},
+                 solver={"kinematics": "large"}).solution_method == "explicit"
     # a stated method is the method
     assert build(loading={"deliver": "modulus"},
                  solver={"method": "explicit"}).solution_method == "explicit"

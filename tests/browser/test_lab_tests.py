@@ -58,8 +58,8 @@ def test_the_form_shows_each_tests_fields(page, live):
         assert implicit.is_disabled() == (test == "biaxial")
 
     # 'auto' says which method it will run, as the server's preview of the spec resolves
-    # it (a moment after each change): implicit only for the modulus of a test the
-    # implicit method solves; biaxial takes a stated 'implicit' back to 'auto'. The
+    # it (a moment after each change): implicit for the modulus of a test the implicit
+    # method solves and for the peak of a large compression specimen; biaxial takes a stated 'implicit' back to 'auto'. The
     # preview's note gives the method and the cost estimate.
     method = field(page, "solver.method")
     auto = method.locator('option[value="auto"]')
@@ -90,9 +90,16 @@ def test_the_form_shows_each_tests_fields(page, live):
     # mid-edit, an invalid spec: 'auto' has its general label back, the note says why
     field(page, "geometry.cell_size_mm").fill("-1")
     expect(note).to_have_text(re.compile("^Not valid yet: .*cell_size_mm"))
-    expect(auto).to_have_text("auto (implicit for the modulus, explicit otherwise)")
+    expect(auto).to_have_text("auto (implicit for the modulus and large peaks, explicit otherwise)")
     field(page, "geometry.cell_size_mm").fill("2")
     expect(note).to_have_text(re.compile("^explicit method"))
+    # the peak of a compression specimen of 20 000 cells or more is implicit
+    field(page, "loading.deliver").select_option("peak")
+    expect(auto).to_have_text("auto: explicit for this spec")
+    field(page, "geometry.cell_size_mm").fill("1")
+    expect(auto).to_have_text("auto: implicit for this spec")
+    field(page, "geometry.cell_size_mm").fill("2")
+    expect(auto).to_have_text("auto: explicit for this spec")
 
     # Tension glues its plates; leaving it gives the restraint back.
     choose_test(page, "tension")
