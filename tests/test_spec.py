@@ -255,7 +255,7 @@ def test_compressive_softening_cap_is_optional_and_refuses_a_snap_back():
 
 # --- solver.method 'auto': the method the speed-versus-error study recommends -------------
 
-def test_auto_method_is_implicit_for_the_modulus_and_explicit_otherwise():
+def test_auto_method_is_implicit_for_the_modulus_and_large_peaks_explicit_otherwise():
     assert SpecimenSpec().solver.method == "auto"
     for deliver, method in (("modulus", "implicit"), ("peak", "explicit"), ("full", "explicit")):
         assert build(loading={"deliver": deliver}).solution_method == method, deliver
@@ -301,6 +301,11 @@ def test_auto_method_hashes_as_the_method_it_resolves_to():
         assert f'"method":"{auto.solution_method}"' in auto.canonical_json()
         parsed = SpecimenSpec.model_validate_json(auto.canonical_json())
         assert parsed == auto.resolved() == stated.resolved()
+    # the peak of a large compression specimen hashes as the implicit method stated
+    large_peak = build(geometry={"cell_size_mm": 1.0}, loading={"deliver": "peak"})
+    assert large_peak.spec_hash() == build(geometry={"cell_size_mm": 1.0},
+                                           loading={"deliver": "peak"},
+                                           solver={"method": "implicit"}).spec_hash()
     # a 'peak' or 'full' spec keeps the hash it had when 'explicit' was the default
     # (the canonical JSON of mesocrete 0.5.0 stated "method":"explicit")
     assert '"method":"explicit"' in preset("C2").canonical_json()

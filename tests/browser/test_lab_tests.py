@@ -59,8 +59,9 @@ def test_the_form_shows_each_tests_fields(page, live):
 
     # 'auto' says which method it will run, as the server's preview of the spec resolves
     # it (a moment after each change): implicit for the modulus of a test the implicit
-    # method solves and for the peak of a large compression specimen; biaxial takes a stated 'implicit' back to 'auto'. The
-    # preview's note gives the method and the cost estimate.
+    # method solves and for the peak of a large compression specimen; biaxial takes a
+    # stated 'implicit' back to 'auto'. The preview's note gives the method and the cost
+    # estimate.
     method = field(page, "solver.method")
     auto = method.locator('option[value="auto"]')
     note = page.locator("#preview")
