@@ -24,24 +24,28 @@ pytestmark = pytest.mark.browser
 SLIDER_ROUNDS = 3
 SLIDER_BOUND_MS = 100
 
-#: One round of 12 slider moves through the viewer (canvas redraw + curve marker) in its
-#: default drawing options, every frame cached first.
-SLIDER_JS = r"""async () => {
-  const viewer = window.mesocreteViewer;
-  await Promise.all([...Array(viewer.frames.length).keys()].map((k) => viewer.frame(k)));
-  const canvas = document.getElementById('mesh-canvas');
-  const times = [];
-  for (let i = 0; i < 12; i++) {
-    const k = (viewer.index + 1) % viewer.frames.length;
-    const t0 = performance.now();
-    await viewer.show(k);
-    canvas.getContext('2d').getImageData(0, 0, 1, 1);
-    times.push(performance.now() - t0);
-  }
-  return times;
-}"""
+#: Slider moves through the viewer (canvas redraw + curve marker), every frame cached
+#: first; a JS snippet both page scripts below start with.
+MOVES_JS = r"""
+  const moves = async (viewer, count) => {
+    await Promise.all([...Array(viewer.frames.length).keys()].map((k) => viewer.frame(k)));
+    const canvas = document.getElementById('mesh-canvas');
+    const times = [];
+    for (let i = 0; i < count; i++) {
+      const k = (viewer.index + 1) % viewer.frames.length;
+      const t0 = performance.now();
+      await viewer.show(k);
+      canvas.getContext('2d').getImageData(0, 0, 1, 1);
+      times.push(performance.now() - t0);
+    }
+    return times;
+  };
+"""
 
-MEASURE_JS = r"""async (runId) => {
+#: One round of 12 slider moves in the viewer's default drawing options.
+SLIDER_JS = "async () => {" + MOVES_JS + "  return moves(window.mesocreteViewer, 12);\n}"
+
+MEASURE_JS = "async (runId) => {" + MOVES_JS + r"""
   const { MeshCanvas } = await import('/js/mesh_canvas.js');
   const viewer = window.mesocreteViewer;
   const n = viewer.frames.length;
@@ -50,31 +54,18 @@ MEASURE_JS = r"""async (runId) => {
   const flush = (c) => c.getContext('2d').getImageData(0, 0, 1, 1);
   const text = await (await fetch(`/api/simulations/${runId}/mesh`)).text();
   const last = await viewer.frame(n - 1);
-
-  // Slider moves through the viewer (canvas redraw + curve marker), frames cached.
-  const moves = async (count) => {
-    const times = [];
-    for (let i = 0; i < count; i++) {
-      const k = (viewer.index + 1) % n;
-      const t0 = performance.now();
-      await viewer.show(k);
-      flush(canvas);
-      times.push(performance.now() - t0);
-    }
-    return times;
-  };
   const mc = viewer.meshCanvas;
   const result = { n_cells: mc.nCells, n_facets: mc.nFacets, n_frames: n,
                    canvas_px: [canvas.width, canvas.height] };
   mc.setOptions({ threshold: 0 });                  // every opened facet drawn
   result.cracks_drawn = Number(canvas.dataset.cracks);
-  result.slider_all_cracks_ms = await moves(12);
+  result.slider_all_cracks_ms = await moves(viewer, 12);
   mc.setOptions({ showOutlines: true });            // + all 20 000 cell outlines
-  result.slider_outlines_ms = await moves(8);
+  result.slider_outlines_ms = await moves(viewer, 8);
   viewer.magnification.value = '200';              // the viewer now loads displacements too
   await Promise.all([...Array(n).keys()].map((k) => viewer.frame(k)));
   mc.setOptions({ showOutlines: 'auto', magnification: 200 });   // deformed: rebuild every cell
-  result.slider_deformed_ms = await moves(8);
+  result.slider_deformed_ms = await moves(viewer, 8);
   viewer.magnification.value = '0';
   mc.setOptions({ magnification: 0, threshold: 1e-5 });
 
@@ -104,6 +95,10 @@ MEASURE_JS = r"""async (runId) => {
 }"""
 
 
+def _second_largest(times: list[float]) -> float:
+    return sorted(times)[-2]
+
+
 def test_20k_cells_draw_under_1s_and_redraw_under_100ms(page, live, large_run):
     run = live.wait(large_run, timeout=300)
     assert run["status"] == "finished", run.get("error")
@@ -112,10 +107,10 @@ def test_20k_cells_draw_under_1s_and_redraw_under_100ms(page, live, large_run):
     page.goto(f"/#/run/{large_run}")
     page.wait_for_selector("#mesh-canvas[data-first-draw-at]")
     rounds = [page.evaluate(SLIDER_JS)]
-    while len(rounds) < SLIDER_ROUNDS and sorted(rounds[-1])[-2] >= SLIDER_BOUND_MS:
+    while len(rounds) < SLIDER_ROUNDS and _second_largest(rounds[-1]) >= SLIDER_BOUND_MS:
         rounds.append(page.evaluate(SLIDER_JS))
     timings = page.evaluate(MEASURE_JS, large_run)
-    timings["slider_ms"] = min(rounds, key=lambda times: sorted(times)[-2])
+    timings["slider_ms"] = min(rounds, key=_second_largest)
     timings["slider_rounds"] = rounds
     screenshot(page, "run-viewer-20k")
 
@@ -128,7 +123,7 @@ def test_20k_cells_draw_under_1s_and_redraw_under_100ms(page, live, large_run):
 
     assert max(timings["first_draw_ms"]) < 1000, timings["first_draw_ms"]
     assert statistics.median(timings["slider_ms"]) < SLIDER_BOUND_MS, rounds
-    assert sorted(timings["slider_ms"])[-2] < SLIDER_BOUND_MS, rounds   # one GC pause allowed
+    assert _second_largest(timings["slider_ms"]) < SLIDER_BOUND_MS, rounds   # one GC pause allowed
     assert statistics.median(timings["slider_all_cracks_ms"]) < 100, timings["slider_all_cracks_ms"]
     # Deformed view (an option; every cell rebuilt and refilled each frame): about 60–70 ms
     # on an idle 2-core machine; the bound is looser so that a loaded CI box does not flake.
