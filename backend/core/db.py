@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import fcntl
 import os
+import socket
 import threading
+import time
 import weakref
-from functools import lru_cache
+from contextlib import contextmanager
+from functools import lru_cache, wraps
 from pathlib import Path
 
 from sqlalchemy import Engine, create_engine, event
@@ -26,6 +29,13 @@ SQLITE_BUSY_TIMEOUT_MS = 30_000
 POSTGRES_CONNECT_ARGS = {"connect_timeout": 10, "tcp_user_timeout": 30_000, "keepalives": 1,
                          "keepalives_idle": 30, "keepalives_interval": 10,
                          "keepalives_count": 3}
+#: Seconds a PostgreSQL statement, commit, rollback or the pool's liveness ping may wait
+#: for the archive before its connection is dropped (StatementDeadlines). The libpq options
+#: above cannot see a server process that hangs on an open connection: its kernel still
+#: acknowledges every byte and every keepalive. The URL's `mesocrete_deadline_s` overrides
+#: it (0: none); migrations run without one (they may take long on a large archive).
+POSTGRES_STATEMENT_DEADLINE_S = 60.0
+DEADLINE_URL_PARAMETER = "mesocrete_deadline_s"
 
 
 def _sqlite_pragmas(dbapi_connection, _record) -> None:
@@ -115,7 +125,104 @@ def _serialize_sqlite_writes(engine: Engine, lock_path: str | None) -> None:
     event.listen(engine, "rollback", _release)
 
 
-def create_archive_engine(database_url: str) -> Engine:
+class StatementDeadlines:
+    """Drops the connection of a database call that outlives its deadline.
+
+    psycopg waits on the socket without a timeout of its own. Each guarded call registers
+    its connection's socket with a deadline; one watchdog thread per process shuts down
+    the sockets of overdue calls, which wakes the waiting call with a lost connection (an
+    OperationalError; SQLAlchemy then discards the connection). The shutdown happens under
+    the lock that the call's own exit takes, so it can only hit the socket of a call still
+    waiting. A forked child (an RQ work-horse) starts its own watchdog.
+    """
+
+    POLL_S = 0.25
+
+    def __init__(self):
+        self._reset()
+        os.register_at_fork(after_in_child=self._reset)
+
+    def _reset(self) -> None:
+        self._lock = threading.Lock()
+        self._armed: dict[object, tuple[float, int]] = {}
+        self._fired: set[object] = set()
+        self._thread: threading.Thread | None = None
+
+    @contextmanager
+    def guard(self, dbapi_connection, seconds: float):
+        try:
+            fd = dbapi_connection.pgconn.socket
+        except Exception:       # already closed: the call fails at once on its own
+            yield
+            return
+        token = object()
+        with self._lock:
+            self._armed[token] = (time.monotonic() + seconds, fd)
+            if self._thread is None:
+                self._thread = threading.Thread(target=self._watch, daemon=True,
+                                                name="archive-deadlines")
+                self._thread.start()
+        try:
+            yield
+        except Exception as exc:
+            with self._lock:
+                fired = token in self._fired
+                self._fired.discard(token)
+            if fired:
+                raise type(exc)(f"the archive did not answer within {seconds:g} s; its "
+                                f"connection was dropped ({exc})") from exc
+            raise
+        finally:
+            with self._lock:
+                self._armed.pop(token, None)
+                self._fired.discard(token)
+
+    def _watch(self) -> None:
+        while True:
+            time.sleep(self.POLL_S)
+            now = time.monotonic()
+            with self._lock:
+                for token, (due, fd) in list(self._armed.items()):
+                    if due > now:
+                        continue
+                    del self._armed[token]
+                    self._fired.add(token)
+                    try:
+                        with socket.socket(fileno=os.dup(fd)) as sock:
+                            sock.shutdown(socket.SHUT_RDWR)
+                    except OSError:
+                        pass
+
+
+_deadlines = StatementDeadlines()
+
+#: The dialect's calls that wait for the server, and whether their first argument is a
+#: DBAPI cursor (else a DBAPI connection, or the pool's proxy of one).
+_GUARDED_CALLS = {"do_execute": True, "do_executemany": True, "do_execute_no_params": True,
+                  "do_commit": False, "do_rollback": False, "do_ping": False}
+
+
+def _add_statement_deadline(engine: Engine, seconds: float) -> None:
+    """Guard every call of this engine's dialect that waits for the server (statements,
+    commit, rollback, the pool's pre-ping) with `seconds` (StatementDeadlines)."""
+    dialect = engine.dialect
+
+    def guarded(call, on_cursor: bool):
+        @wraps(call)
+        def wrapper(target, *args, **kwargs):
+            with _deadlines.guard(target.connection if on_cursor else target, seconds):
+                return call(target, *args, **kwargs)
+        return wrapper
+
+    for name, on_cursor in _GUARDED_CALLS.items():
+        setattr(dialect, name, guarded(getattr(dialect, name), on_cursor))
+
+
+def create_archive_engine(database_url: str, *,
+                          statement_deadline_s: float | None = POSTGRES_STATEMENT_DEADLINE_S
+                          ) -> Engine:
+    """The archive's engine. A PostgreSQL archive gets POSTGRES_CONNECT_ARGS and a
+    deadline on every call (StatementDeadlines; None: no deadline, as migrations use)."""
     url = make_url(database_url)
     if url.get_backend_name() == "sqlite":
         if url.database and url.database != ":memory:":
@@ -127,10 +234,16 @@ def create_archive_engine(database_url: str) -> Engine:
         on_disk = url.database and url.database != ":memory:"
         _serialize_sqlite_writes(engine, f"{url.database}.writers" if on_disk else None)
         return engine
+    if DEADLINE_URL_PARAMETER in url.query:
+        statement_deadline_s = float(url.query[DEADLINE_URL_PARAMETER]) or None
+        url = url.difference_update_query([DEADLINE_URL_PARAMETER])
     defaults = {key: value for key, value in POSTGRES_CONNECT_ARGS.items()
                 if key not in url.query}
-    return create_engine(url, pool_pre_ping=True, pool_size=10, max_overflow=40,
-                         connect_args=defaults)
+    engine = create_engine(url, pool_pre_ping=True, pool_size=10, max_overflow=40,
+                           connect_args=defaults)
+    if statement_deadline_s:
+        _add_statement_deadline(engine, statement_deadline_s)
+    return engine
 
 
 @lru_cache

@@ -28,7 +28,8 @@ def run_migrations_online() -> None:
     if connection is not None:
         _run(connection)
         return
-    engine = create_archive_engine(_url())
+    # no statement deadline: a migration of a large archive may take long
+    engine = create_archive_engine(_url(), statement_deadline_s=None)
     try:
         with engine.connect() as connection:
             _run(connection)

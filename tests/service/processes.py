@@ -113,7 +113,9 @@ class TcpProxy:
     """A loopback TCP proxy to `target_port` that can be cut (listener closed, every
     connection dropped: clients get refused or reset) and restored on the same port, or
     started silent: it accepts connections and never answers (a server whose process
-    hangs while its kernel still completes the handshake)."""
+    hangs while its kernel still completes the handshake), or frozen: the open
+    connections stay open and nothing more passes either way until thaw(), and new ones
+    are held unanswered (a server process stopped in the middle of its sessions)."""
 
     def __init__(self, target_port: int):
         self.target_port = target_port
@@ -121,6 +123,8 @@ class TcpProxy:
         self._listener: socket.socket | None = None
         self._sockets: set[socket.socket] = set()
         self._lock = threading.Lock()
+        self._flowing = threading.Event()
+        self._flowing.set()
 
     def start(self, *, silent: bool = False) -> None:
         if self._listener is not None:
@@ -133,7 +137,14 @@ class TcpProxy:
         threading.Thread(target=self._accept, args=(listener, silent),
                          daemon=True).start()
 
+    def freeze(self) -> None:
+        self._flowing.clear()
+
+    def thaw(self) -> None:
+        self._flowing.set()
+
     def cut(self) -> None:
+        self._flowing.set()          # a frozen pump then fails on its closed socket
         listener, self._listener = self._listener, None
         if listener is not None:
             try:      # wakes the accepting thread (close alone leaves the port listening)
@@ -156,7 +167,7 @@ class TcpProxy:
                 client, _ = listener.accept()
             except OSError:
                 return                                   # cut
-            if silent:
+            if silent or not self._flowing.is_set():
                 with self._lock:                         # held open, never answered
                     if self._listener is not listener:
                         client.close()
@@ -182,6 +193,7 @@ class TcpProxy:
     def _pump(self, source: socket.socket, target: socket.socket) -> None:
         try:
             while data := source.recv(65536):
+                self._flowing.wait()     # frozen: held here (the kernel still acknowledges)
                 target.sendall(data)
         except OSError:
             pass

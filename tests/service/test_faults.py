@@ -1,9 +1,10 @@
 """Faults caused against the real processes, with nothing lost (the table in
 docs/SERVICE.md comes from these tests):
 
-- the archive unreachable when a worker finishes (PostgreSQL behind a proxy we cut, or
-  that accepts connections and never answers): bounded retries, the result kept on the
-  worker's disk, recorded when the archive is back;
+- the archive unreachable when a worker finishes (PostgreSQL behind a proxy we cut,
+  that accepts connections and never answers, or that freezes its open connections):
+  bounded retries, the result kept on the worker's disk, recorded when the archive is
+  back; the API on a frozen archive answers 503 in bounded time;
 - Redis restarted (a redis-server of our own) while runs are queued: with its append-only
   file the runs run; without persistence they are reported failed within a bounded time;
 - four workers finishing at once, every job enqueued twice: every result stored once;
@@ -23,7 +24,8 @@ from sqlalchemy import text
 from sqlalchemy.exc import OperationalError
 
 from backend import crud
-from backend.core.db import POSTGRES_CONNECT_ARGS, create_archive_engine, session_factory
+from backend.core.db import (DEADLINE_URL_PARAMETER, POSTGRES_CONNECT_ARGS,
+                             create_archive_engine, session_factory)
 
 from .conftest import SMALL_SPEC, retire_runs, service_env, spec_variant, submit
 from .processes import RedisServer, TcpProxy, alive, children, start_worker, stop, wait_for
@@ -97,7 +99,71 @@ def test_an_archive_that_never_answers_fails_a_connection_in_bounded_time(postgr
         proxy.cut()
 
 
-@pytest.mark.parametrize("fault, runs", [("refused", 3), ("silent", 1)])
+def test_an_archive_that_hangs_mid_session_fails_each_call_in_bounded_time(postgres_url):
+    """A server process that stops with connections open: its kernel acknowledges every
+    byte and keepalive, so no libpq option notices, and a statement, a commit or the
+    pool's pre-ping waited for ever. The statement deadline drops the connection
+    (backend/core/db.py, StatementDeadlines); once the server answers again, the engine
+    works again."""
+    proxy = TcpProxy(5432)
+    proxy.start()
+    deadline_s, connect_s = 2, 2
+    via_proxy = (postgres_url.replace("127.0.0.1:5432", f"127.0.0.1:{proxy.port}")
+                 + f"?{DEADLINE_URL_PARAMETER}={deadline_s}&connect_timeout={connect_s}")
+    engine = create_archive_engine(via_proxy)
+    try:
+        with engine.connect() as pooled:        # back in the pool after this block
+            assert pooled.execute(text("SELECT 1")).scalar() == 1
+        with engine.connect() as held:
+            held.execute(text("CREATE TEMPORARY TABLE t (x int)"))
+            held.commit()
+            proxy.freeze()
+            started = time.monotonic()
+            with pytest.raises(OperationalError, match=f"did not answer within {deadline_s} s"):
+                held.execute(text("INSERT INTO t VALUES (1)"))
+            assert time.monotonic() - started < deadline_s + 2
+        # a checkout: the pre-ping of the pooled connection is dropped at the deadline, and
+        # the new connection the pool then opens times out
+        started = time.monotonic()
+        with pytest.raises(OperationalError):
+            engine.connect()
+        assert time.monotonic() - started < deadline_s + connect_s + 3
+        proxy.thaw()
+        with engine.connect() as fresh:
+            assert fresh.execute(text("SELECT 2")).scalar() == 2
+    finally:
+        engine.dispose()
+        proxy.cut()
+
+
+def test_api_on_an_archive_that_hangs_answers_503_in_bounded_time(private_postgres_url,
+                                                                  redis_url, app_on):
+    from backend.migrate import upgrade
+
+    upgrade(private_postgres_url)
+    proxy = TcpProxy(5432)
+    proxy.start()
+    via_proxy = (private_postgres_url.replace("127.0.0.1:5432", f"127.0.0.1:{proxy.port}")
+                 + f"?{DEADLINE_URL_PARAMETER}=2&connect_timeout=2")
+    try:
+        _app, client = app_on(via_proxy, redis_url)
+        assert client.get("/api/simulations").status_code == 200
+        assert client.get("/api/health").json()["database"] is True
+        proxy.freeze()
+        for path in ("/api/simulations", "/api/health"):
+            started = time.monotonic()
+            answer = client.get(path)
+            assert answer.status_code == 503, answer.text
+            assert time.monotonic() - started < 2 + 2 + 3, path
+        assert client.get("/api/health").json()["database"] is False
+        proxy.thaw()
+        assert client.get("/api/simulations").status_code == 200
+        assert client.get("/api/health").json()["database"] is True
+    finally:
+        proxy.cut()
+
+
+@pytest.mark.parametrize("fault, runs", [("refused", 3), ("silent", 1), ("frozen", 1)])
 def test_archive_unreachable_when_a_worker_finishes(private_postgres_url, redis_url,
                                                     queue_name, tmp_path, app_on, fault, runs):
     from backend.migrate import upgrade
@@ -108,6 +174,8 @@ def test_archive_unreachable_when_a_worker_finishes(private_postgres_url, redis_
     via_proxy = private_postgres_url.replace("127.0.0.1:5432", f"127.0.0.1:{proxy.port}")
     if fault == "silent":          # a silent archive costs connect_timeout per attempt
         via_proxy += "?connect_timeout=2"
+    elif fault == "frozen":        # a frozen one the statement deadline per attempt
+        via_proxy += f"?connect_timeout=2&{DEADLINE_URL_PARAMETER}=2"
     spool_dir = tmp_path / "spool"
     worker = start_worker(database_url=via_proxy, redis_url=redis_url, queue_name=queue_name,
                           log_path=tmp_path / "worker.log", SPOOL_DIR=str(spool_dir),
@@ -126,8 +194,10 @@ def test_archive_unreachable_when_a_worker_finishes(private_postgres_url, redis_
             os.kill(horse, signal.SIGSTOP)
             if fault == "refused":
                 proxy.cut()
-            else:
+            elif fault == "silent":
                 proxy.start(silent=True)
+            else:
+                proxy.freeze()
             os.kill(horse, signal.SIGCONT)
             # (the run finishes computing first: minutes when the other test process is busy)
             spooled = wait_for(lambda: list(spool_dir.glob("*.zip")), 240, "the result spooled")
