@@ -28,7 +28,7 @@ from sqlalchemy.exc import SQLAlchemyError
 
 from backend import crud
 from backend.core.config import get_settings
-from backend.core.db import session_factory
+from backend.core.db import session_factory, statement_deadline
 from backend.models import Run, utc_now
 from mesocrete.io.json_values import plain_json
 from worker.spool import persist
@@ -41,6 +41,8 @@ PROGRESS_KEYS = ("fraction", "strain", "stress_mpa", "elapsed_s", "eta_s", "stag
 #: connect_timeout (backend/core/db.py) and the solver waits with it, so a write at every
 #: interval would stall the run (a 3 s run took minutes against a silent archive).
 ARCHIVE_RETRY_MAX_S = 60.0
+#: Longest wait of a progress write on the archive (the engine's deadline is for results).
+PROGRESS_DEADLINE_S = 5.0
 
 
 def _sessions():
@@ -94,7 +96,8 @@ class ProgressReporter:
         if time.monotonic() < self.archive_retry_at:
             return
         try:
-            with self.sessions() as session:
+            # the solver waits for this write: a hung archive may cost it PROGRESS_DEADLINE_S
+            with statement_deadline(PROGRESS_DEADLINE_S), self.sessions() as session:
                 crud.update_progress(session, run_id=self.run_id, progress=progress)
             self.archive_failures = 0
         except SQLAlchemyError as exc:

@@ -9,6 +9,7 @@ import threading
 import time
 import weakref
 from contextlib import contextmanager
+from contextvars import ContextVar
 from functools import lru_cache, wraps
 from pathlib import Path
 
@@ -195,6 +196,19 @@ class StatementDeadlines:
 
 
 _deadlines = StatementDeadlines()
+_shorter_deadline: ContextVar[float | None] = ContextVar("shorter_deadline", default=None)
+
+
+@contextmanager
+def statement_deadline(seconds: float):
+    """Within this block, PostgreSQL calls of this thread wait at most `seconds` (if
+    shorter than their engine's deadline): for writes that can be skipped, such as a
+    running job's progress, which the solver waits for."""
+    token = _shorter_deadline.set(seconds)
+    try:
+        yield
+    finally:
+        _shorter_deadline.reset(token)
 
 #: The dialect's calls that wait for the server, and whether their first argument is a
 #: DBAPI cursor (else a DBAPI connection, or the pool's proxy of one).
@@ -210,7 +224,9 @@ def _add_statement_deadline(engine: Engine, seconds: float) -> None:
     def guarded(call, on_cursor: bool):
         @wraps(call)
         def wrapper(target, *args, **kwargs):
-            with _deadlines.guard(target.connection if on_cursor else target, seconds):
+            shorter = _shorter_deadline.get()
+            limit = seconds if shorter is None else min(seconds, shorter)
+            with _deadlines.guard(target.connection if on_cursor else target, limit):
                 return call(target, *args, **kwargs)
         return wrapper
 

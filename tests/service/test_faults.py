@@ -13,6 +13,7 @@ docs/SERVICE.md comes from these tests):
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import time
@@ -25,7 +26,7 @@ from sqlalchemy.exc import OperationalError
 
 from backend import crud
 from backend.core.db import (DEADLINE_URL_PARAMETER, POSTGRES_CONNECT_ARGS,
-                             create_archive_engine, session_factory)
+                             create_archive_engine, session_factory, statement_deadline)
 
 from .conftest import SMALL_SPEC, retire_runs, service_env, spec_variant, submit
 from .processes import RedisServer, TcpProxy, alive, children, start_worker, stop, wait_for
@@ -103,26 +104,30 @@ def test_an_archive_that_hangs_mid_session_fails_each_call_in_bounded_time(postg
     """A server process that stops with connections open: its kernel acknowledges every
     byte and keepalive, so no libpq option notices, and a statement, a commit or the
     pool's pre-ping waited for ever. The statement deadline drops the connection
-    (backend/core/db.py, StatementDeadlines); once the server answers again, the engine
-    works again."""
+    (backend/core/db.py, StatementDeadlines), a shorter one where the caller asks for it;
+    once the server answers again, the engine works again."""
     proxy = TcpProxy(5432)
     proxy.start()
-    deadline_s, connect_s = 2, 2
+    deadline_s, shorter_s, connect_s = 3, 1, 2
     via_proxy = (postgres_url.replace("127.0.0.1:5432", f"127.0.0.1:{proxy.port}")
                  + f"?{DEADLINE_URL_PARAMETER}={deadline_s}&connect_timeout={connect_s}")
     engine = create_archive_engine(via_proxy)
     try:
         with engine.connect() as pooled:        # back in the pool after this block
             assert pooled.execute(text("SELECT 1")).scalar() == 1
-        with engine.connect() as held:
+        with engine.connect() as held, engine.connect() as other:
             held.execute(text("CREATE TEMPORARY TABLE t (x int)"))
             held.commit()
+            assert other.execute(text("SELECT 1")).scalar() == 1
             proxy.freeze()
-            started = time.monotonic()
-            with pytest.raises(OperationalError, match=f"did not answer within {deadline_s} s"):
-                held.execute(text("INSERT INTO t VALUES (1)"))
-            assert time.monotonic() - started < deadline_s + 2
-        # a checkout: the pre-ping of the pooled connection is dropped at the deadline, and
+            for connection, bound_s, limit in ((held, deadline_s, contextlib.nullcontext()),
+                                               (other, shorter_s, statement_deadline(shorter_s))):
+                started = time.monotonic()
+                with limit, pytest.raises(OperationalError,
+                                          match=f"did not answer within {bound_s} s"):
+                    connection.execute(text("SELECT 2"))
+                assert bound_s <= time.monotonic() - started < bound_s + 1.5
+        # a checkout: the pre-ping of a pooled connection is dropped at the deadline, and
         # the new connection the pool then opens times out
         started = time.monotonic()
         with pytest.raises(OperationalError):
