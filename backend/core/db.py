@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import fcntl
+import math
 import os
 import socket
 import threading
@@ -169,10 +170,14 @@ class StatementDeadlines:
             with self._lock:
                 fired = token in self._fired
                 self._fired.discard(token)
-            if fired:
-                raise type(exc)(f"the archive did not answer within {seconds:g} s; its "
-                                f"connection was dropped ({exc})") from exc
-            raise
+            if not fired:
+                raise
+            try:
+                clearer = type(exc)(f"the archive did not answer within {seconds:g} s; its "
+                                    f"connection was dropped ({exc})")
+            except Exception:   # an error type that takes other arguments: keep it as is
+                raise exc from None
+            raise clearer from exc
         finally:
             with self._lock:
                 self._armed.pop(token, None)
@@ -209,6 +214,7 @@ def statement_deadline(seconds: float):
         yield
     finally:
         _shorter_deadline.reset(token)
+
 
 #: The dialect's calls that wait for the server, and whether their first argument is a
 #: DBAPI cursor (else a DBAPI connection, or the pool's proxy of one).
@@ -251,7 +257,15 @@ def create_archive_engine(database_url: str, *,
         _serialize_sqlite_writes(engine, f"{url.database}.writers" if on_disk else None)
         return engine
     if DEADLINE_URL_PARAMETER in url.query:
-        statement_deadline_s = float(url.query[DEADLINE_URL_PARAMETER]) or None
+        value = url.query[DEADLINE_URL_PARAMETER]
+        try:
+            seconds = float(value)
+        except ValueError:
+            seconds = math.nan
+        if not seconds >= 0:
+            raise ValueError(f"{DEADLINE_URL_PARAMETER} in the archive URL must be a number "
+                             f"of seconds (0: no deadline), not {value!r}")
+        statement_deadline_s = seconds or None
         url = url.difference_update_query([DEADLINE_URL_PARAMETER])
     defaults = {key: value for key, value in POSTGRES_CONNECT_ARGS.items()
                 if key not in url.query}

@@ -141,6 +141,13 @@ def test_an_archive_that_hangs_mid_session_fails_each_call_in_bounded_time(postg
         proxy.cut()
 
 
+@pytest.mark.parametrize("value", ["abc", "-1", "nan"])
+def test_a_bad_deadline_in_the_archive_url_is_refused_saying_why(value):
+    url = f"postgresql+psycopg://u@127.0.0.1:1/db?{DEADLINE_URL_PARAMETER}={value}"
+    with pytest.raises(ValueError, match=f"{DEADLINE_URL_PARAMETER} .* number of seconds"):
+        create_archive_engine(url)
+
+
 def test_api_on_an_archive_that_hangs_answers_503_in_bounded_time(private_postgres_url,
                                                                   redis_url, app_on):
     from backend.migrate import upgrade
