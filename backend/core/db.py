@@ -168,8 +168,7 @@ class StatementDeadlines:
             yield
         except Exception as exc:
             with self._lock:
-                fired = token in self._fired
-                self._fired.discard(token)
+                fired = token in self._fired        # (forgotten in `finally`)
             if not fired:
                 raise
             try:

@@ -17,6 +17,7 @@ import contextlib
 import os
 import signal
 import time
+from urllib.parse import urlencode
 
 import pytest
 from fastapi.testclient import TestClient
@@ -73,6 +74,13 @@ def _stored_once(database_url: str, run_id: str) -> bool:
                 and result.n_frames > 0)
 
 
+def _through(proxy: TcpProxy, database_url: str, **options) -> str:
+    """The archive URL by way of the proxy, with these URL options (libpq's, and
+    backend/core/db.py's deadline)."""
+    url = database_url.replace("127.0.0.1:5432", f"127.0.0.1:{proxy.port}")
+    return url + ("?" + urlencode(options) if options else "")
+
+
 def _wait_for_workers(queue, n: int) -> None:
     wait_for(lambda: Worker.count(connection=queue.connection, queue=queue) >= n,
              WORKER_START_S, f"{n} worker(s) to register")
@@ -83,7 +91,7 @@ def test_an_archive_that_never_answers_fails_a_connection_in_bounded_time(postgr
     that accepts and never answers waits for ever (backend/core/db.py)."""
     proxy = TcpProxy(5432)
     proxy.start()
-    via_proxy = postgres_url.replace("127.0.0.1:5432", f"127.0.0.1:{proxy.port}")
+    via_proxy = _through(proxy, postgres_url)
     try:
         with create_archive_engine(via_proxy).connect() as connection:   # answering
             assert connection.execute(text("SELECT 1")).scalar() == 1
@@ -109,8 +117,8 @@ def test_an_archive_that_hangs_mid_session_fails_each_call_in_bounded_time(postg
     proxy = TcpProxy(5432)
     proxy.start()
     deadline_s, shorter_s, connect_s = 3, 1, 2
-    via_proxy = (postgres_url.replace("127.0.0.1:5432", f"127.0.0.1:{proxy.port}")
-                 + f"?{DEADLINE_URL_PARAMETER}={deadline_s}&connect_timeout={connect_s}")
+    via_proxy = _through(proxy, postgres_url,
+                         **{DEADLINE_URL_PARAMETER: deadline_s, "connect_timeout": connect_s})
     engine = create_archive_engine(via_proxy)
     try:
         with engine.connect() as pooled:        # back in the pool after this block
@@ -155,8 +163,8 @@ def test_api_on_an_archive_that_hangs_answers_503_in_bounded_time(private_postgr
     upgrade(private_postgres_url)
     proxy = TcpProxy(5432)
     proxy.start()
-    via_proxy = (private_postgres_url.replace("127.0.0.1:5432", f"127.0.0.1:{proxy.port}")
-                 + f"?{DEADLINE_URL_PARAMETER}=2&connect_timeout=2")
+    via_proxy = _through(proxy, private_postgres_url,
+                         **{DEADLINE_URL_PARAMETER: 2, "connect_timeout": 2})
     try:
         _app, client = app_on(via_proxy, redis_url)
         assert client.get("/api/simulations").status_code == 200
@@ -183,11 +191,10 @@ def test_archive_unreachable_when_a_worker_finishes(private_postgres_url, redis_
     upgrade(private_postgres_url)
     proxy = TcpProxy(5432)
     proxy.start()
-    via_proxy = private_postgres_url.replace("127.0.0.1:5432", f"127.0.0.1:{proxy.port}")
-    if fault == "silent":          # a silent archive costs connect_timeout per attempt
-        via_proxy += "?connect_timeout=2"
-    elif fault == "frozen":        # a frozen one the statement deadline per attempt
-        via_proxy += f"?connect_timeout=2&{DEADLINE_URL_PARAMETER}=2"
+    # a silent archive costs connect_timeout per attempt, a frozen one the statement deadline
+    options = {"refused": {}, "silent": {"connect_timeout": 2},
+               "frozen": {"connect_timeout": 2, DEADLINE_URL_PARAMETER: 2}}[fault]
+    via_proxy = _through(proxy, private_postgres_url, **options)
     spool_dir = tmp_path / "spool"
     worker = start_worker(database_url=via_proxy, redis_url=redis_url, queue_name=queue_name,
                           log_path=tmp_path / "worker.log", SPOOL_DIR=str(spool_dir),
