@@ -103,6 +103,9 @@ def test_clicking_the_curve_jumps_to_the_nearest_frame(page, live, finished_runs
       return [box.left + xa._offset + xa.l2p(x), box.top + ya._offset + ya.l2p(y)];
     }""", target)
     page.mouse.move(point[0], point[1])
+    # Plotly's click reports the point its (throttled) hover found: under load the click
+    # came before the hover and reported none (1 suite in ~10). Click once it has one.
+    page.wait_for_function("() => (document.getElementById('curve-plot')._hoverdata || []).length > 0")
     page.mouse.click(point[0], point[1])
     wait_frame(page, target)
     assert page.locator("#frame-slider").input_value() == str(target)
