@@ -18,6 +18,7 @@ from sqlalchemy.orm import sessionmaker
 import mesocrete
 from backend.api import errors
 from backend.api.main import api_router
+from backend.api.routes.health import HealthChecks
 from backend.api.runviews import RunViews
 from backend.api.submissions import SubmitBatcher
 from backend.core.config import Settings, get_settings
@@ -61,6 +62,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                                    settings=settings, redis=async_redis)
     app.state.submissions = SubmitBatcher(sessions=app.state.sessionmaker, queue=app.state.queue,
                                           settings=settings, views=app.state.run_views)
+    app.state.health_checks = HealthChecks(app.state.sessionmaker, app.state.queue)
 
     @app.exception_handler(OperationalError)
     async def _database_unavailable(_request: Request, exc: OperationalError) -> JSONResponse:

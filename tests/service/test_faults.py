@@ -16,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
+import threading
 import time
 from urllib.parse import urlencode
 
@@ -26,6 +27,7 @@ from sqlalchemy import text
 from sqlalchemy.exc import OperationalError
 
 from backend import crud
+from backend.api.routes.health import HEALTH_WAIT_S
 from backend.core.db import (DEADLINE_URL_PARAMETER, POSTGRES_CONNECT_ARGS,
                              create_archive_engine, session_factory, statement_deadline)
 
@@ -179,6 +181,36 @@ def test_api_on_an_archive_that_hangs_answers_503_in_bounded_time(private_postgr
         proxy.thaw()
         assert client.get("/api/simulations").status_code == 200
         assert client.get("/api/health").json()["database"] is True
+    finally:
+        proxy.cut()
+
+
+def test_health_on_a_hung_archive_answers_within_its_wait(private_postgres_url, redis_url,
+                                                          app_on):
+    """With the archive's own limits (a minute's deadline, 10 s to connect) a hung
+    archive held /api/health for up to 70 s, past docker-compose.yml's 5 s healthcheck
+    timeout. It answers "degraded" within HEALTH_WAIT_S, and repeated checks share one
+    waiting thread instead of piling up one each."""
+    from backend.migrate import upgrade
+
+    upgrade(private_postgres_url)
+    proxy = TcpProxy(5432)
+    proxy.start()
+    try:
+        _app, client = app_on(_through(proxy, private_postgres_url), redis_url)
+        assert client.get("/api/health").json()["database"] is True
+        proxy.freeze()
+        for _ in range(4):
+            started = time.monotonic()
+            answer = client.get("/api/health")
+            assert answer.status_code == 503 and answer.json()["database"] is False
+            assert answer.json()["redis"] is True           # Redis is checked beside it
+            assert time.monotonic() - started < HEALTH_WAIT_S + 1.5
+        waiting = [thread for thread in threading.enumerate() if thread.name == "health-check"]
+        assert len(waiting) == 1
+        proxy.thaw()                         # the held SELECT 1 goes through: healthy again
+        wait_for(lambda: client.get("/api/health").json()["database"], 10,
+                 "the archive to read healthy again")
     finally:
         proxy.cut()
 

@@ -1,37 +1,94 @@
 from __future__ import annotations
 
-from fastapi import APIRouter, Response
-from redis.exceptions import RedisError
+import threading
+import time
+from collections.abc import Callable
+from concurrent.futures import Future
+from typing import Any
+
+from fastapi import APIRouter, Request, Response
 from sqlalchemy import text
-from sqlalchemy.exc import SQLAlchemyError
 
 import mesocrete
-from backend.api.deps import QueueDep, SessionDep
 from backend.jobqueue import worker_count
 from backend.schemas import Health
 
 router = APIRouter(prefix="/health", tags=["health"])
 
+#: Seconds /api/health waits for the archive and Redis (checked at the same time). Under
+#: docker-compose.yml's 5 s healthcheck timeout: a hung dependency, which the archive's
+#: own deadlines end only after up to a minute, reads as "degraded", not as a probe that
+#: timed out with no answer.
+HEALTH_WAIT_S = 2.0
+
+
+class SingleFlightCheck:
+    """Runs `check` in a daemon thread of its own, one run at a time.
+
+    A health request that finds a run in flight waits on that run instead of starting
+    another, so a hung archive or Redis holds one thread here, however often the
+    healthcheck asks (a daemon thread: nor does it hold up the process's exit)."""
+
+    def __init__(self, check: Callable[[], Any]):
+        self._check = check
+        self._lock = threading.Lock()
+        self._running: Future | None = None
+
+    def start(self) -> Future:
+        with self._lock:
+            if self._running is None or self._running.done():
+                future: Future = Future()
+                threading.Thread(target=self._run, args=(future,), daemon=True,
+                                 name="health-check").start()
+                self._running = future
+            return self._running
+
+    def _run(self, future: Future) -> None:
+        try:
+            future.set_result(self._check())
+        except BaseException as error:     # any failure reads as "not reachable"
+            future.set_exception(error)
+
+
+class HealthChecks:
+    """The archive's and the queue's checks for one app."""
+
+    def __init__(self, sessions, queue):
+        def database() -> bool:
+            with sessions() as session:
+                session.execute(text("SELECT 1"))
+            return True
+
+        def redis() -> tuple[int, int]:
+            queue.connection.ping()
+            return worker_count(queue), queue.count
+
+        self.database = SingleFlightCheck(database)
+        self.redis = SingleFlightCheck(redis)
+
+
+def _outcome(future: Future, deadline: float):
+    """The check's result, or None if it failed or is still running at `deadline`."""
+    try:
+        return future.result(timeout=max(0.0, deadline - time.monotonic()))
+    except Exception:                      # failed, or not done by the deadline
+        return None
+
 
 @router.get("", response_model=Health, responses={503: {"model": Health}})
-def health(session: SessionDep, queue: QueueDep, response: Response) -> Health:
-    """Database and Redis reachable; RQ workers on the queue; jobs waiting."""
-    try:
-        session.execute(text("SELECT 1"))
-        database = True
-    except SQLAlchemyError:
-        database = False
-    workers, queued = 0, None
-    try:
-        queue.connection.ping()
-        redis = True
-        workers = worker_count(queue)
-        queued = queue.count
-    except RedisError:
-        redis = False
+def health(request: Request, response: Response) -> Health:
+    """Database and Redis reachable; RQ workers on the queue; jobs waiting. Answers within
+    HEALTH_WAIT_S seconds: a check not done by then counts as unreachable."""
+    checks: HealthChecks = request.app.state.health_checks
+    database_run, redis_run = checks.database.start(), checks.redis.start()
+    deadline = time.monotonic() + HEALTH_WAIT_S
+    database = _outcome(database_run, deadline) is True
+    counts = _outcome(redis_run, deadline)
+    redis = counts is not None
+    workers, queued = counts if redis else (0, None)
     ok = database and redis
     if not ok:
         response.status_code = 503
     return Health(status="ok" if ok else "degraded", database=database, redis=redis,
-                  workers=workers, queue=queue.name, queued_jobs=queued,
+                  workers=workers, queue=request.app.state.queue.name, queued_jobs=queued,
                   version=mesocrete.__version__)
