@@ -185,12 +185,16 @@ def test_api_on_an_archive_that_hangs_answers_503_in_bounded_time(private_postgr
         proxy.cut()
 
 
+#: More than the 40 threads of the pool in which FastAPI runs the plain ``def`` routes.
+HUNG_REQUESTS = 45
+
+
 def test_health_on_a_hung_archive_answers_within_its_wait(private_postgres_url, redis_url,
                                                           app_on):
     """With the archive's own limits (a minute's deadline, 10 s to connect) a hung
     archive held /api/health for up to 70 s, past docker-compose.yml's 5 s healthcheck
-    timeout. It answers "degraded" within HEALTH_WAIT_S, and repeated checks share one
-    waiting thread instead of piling up one each."""
+    timeout. It answers "degraded" within HEALTH_WAIT_S, also when hung requests hold
+    every thread of the API's pool, and repeated checks share one waiting thread."""
     from backend.migrate import upgrade
 
     upgrade(private_postgres_url)
@@ -200,6 +204,11 @@ def test_health_on_a_hung_archive_answers_within_its_wait(private_postgres_url, 
         _app, client = app_on(_through(proxy, private_postgres_url), redis_url)
         assert client.get("/api/health").json()["database"] is True
         proxy.freeze()
+        hung = [threading.Thread(target=client.get, args=("/api/simulations",), daemon=True)
+                for _ in range(HUNG_REQUESTS)]
+        for request in hung:
+            request.start()
+        time.sleep(1)                        # all in the pool, waiting on the archive
         for _ in range(4):
             started = time.monotonic()
             answer = client.get("/api/health")
@@ -211,6 +220,8 @@ def test_health_on_a_hung_archive_answers_within_its_wait(private_postgres_url, 
         proxy.thaw()                         # the held SELECT 1 goes through: healthy again
         wait_for(lambda: client.get("/api/health").json()["database"], 10,
                  "the archive to read healthy again")
+        for request in hung:
+            request.join(30)
     finally:
         proxy.cut()
 

@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import asyncio
 import threading
 import time
 from collections.abc import Callable
@@ -67,23 +68,31 @@ class HealthChecks:
         self.redis = SingleFlightCheck(redis)
 
 
-def _outcome(future: Future, deadline: float):
-    """The check's result, or None if it failed or is still running at `deadline`."""
-    try:
-        return future.result(timeout=max(0.0, deadline - time.monotonic()))
-    except Exception:                      # failed, or not done by the deadline
+#: How often the endpoint looks whether its checks are done.
+POLL_S = 0.01
+
+
+def _outcome(future: Future):
+    """The check's result, or None if it failed or is still running."""
+    if not future.done() or future.exception() is not None:
         return None
+    return future.result()
 
 
 @router.get("", response_model=Health, responses={503: {"model": Health}})
-def health(request: Request, response: Response) -> Health:
+async def health(request: Request, response: Response) -> Health:
     """Database and Redis reachable; RQ workers on the queue; jobs waiting. Answers within
-    HEALTH_WAIT_S seconds: a check not done by then counts as unreachable."""
+    HEALTH_WAIT_S seconds: a check not done by then counts as unreachable.
+
+    ``async`` and polling, so that it needs no thread of the pool that the other routes
+    run in: requests hung on the archive may hold all of them."""
     checks: HealthChecks = request.app.state.health_checks
-    database_run, redis_run = checks.database.start(), checks.redis.start()
+    runs = checks.database.start(), checks.redis.start()
     deadline = time.monotonic() + HEALTH_WAIT_S
-    database = _outcome(database_run, deadline) is True
-    counts = _outcome(redis_run, deadline)
+    while not all(run.done() for run in runs) and time.monotonic() < deadline:
+        await asyncio.sleep(POLL_S)
+    database = _outcome(runs[0]) is True
+    counts = _outcome(runs[1])
     redis = counts is not None
     workers, queued = counts if redis else (0, None)
     ok = database and redis
