@@ -16,6 +16,7 @@ import pytest
 from rq.job import Job, JobStatus
 from rq.serializers import JSONSerializer
 
+from mesocrete.simulation import simulate
 from mesocrete.spec import SpecimenSpec
 
 from .conftest import SMALL_SPEC, spec_variant, submit
@@ -394,9 +395,14 @@ def test_both_solution_methods_through_the_service(service):
     assert summaries["implicit"]["method"] == "implicit"
     assert summaries["implicit"]["newton_iterations"] > 0
     assert isinstance(summaries["implicit"]["explicit_fallback_increments"], list)
-    # the same specimen to the peak: both methods find the same strength
+    # the worker's numerics are a script's: the same peaks, bit for bit, in this process
+    for name, submitted in (("explicit", spec), ("implicit", implicit)):
+        here = simulate(SpecimenSpec.model_validate(submitted)).summary["peak_stress_mpa"]
+        assert summaries[name]["peak_stress_mpa"] == here, (name, submitted["geometry"])
+    # the same specimen to the peak: both methods find the same strength (2 000 seeds of
+    # this spec in a script: within -1.6 % and +1.6 %)
     assert summaries["implicit"]["peak_stress_mpa"] == pytest.approx(
-        summaries["explicit"]["peak_stress_mpa"], rel=0.02)
+        summaries["explicit"]["peak_stress_mpa"], rel=0.02), spec["geometry"]
     # 'auto' (no method given) for a modulus: the implicit method runs, and submitting it
     # with the method stated finds the same archive entry
     modulus = {**spec, "loading": {**spec["loading"], "deliver": "modulus"}}
