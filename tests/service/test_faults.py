@@ -190,7 +190,7 @@ HUNG_REQUESTS = 45
 
 
 def test_health_on_a_hung_archive_answers_within_its_wait(private_postgres_url, redis_url,
-                                                          app_on):
+                                                          app_on, caplog):
     """With the archive's own limits (a minute's deadline, 10 s to connect) a hung
     archive held /api/health for up to 70 s, past docker-compose.yml's 5 s healthcheck
     timeout. It answers "degraded" within HEALTH_WAIT_S, also when hung requests hold
@@ -220,6 +220,10 @@ def test_health_on_a_hung_archive_answers_within_its_wait(private_postgres_url, 
         proxy.thaw()                         # the held SELECT 1 goes through: healthy again
         wait_for(lambda: client.get("/api/health").json()["database"], 10,
                  "the archive to read healthy again")
+        # the check that hung ended at its own limit (here connect_timeout: the hung
+        # requests hold the pool's connections), and the log says why
+        assert any("health check of the archive failed" in r.getMessage()
+                   for r in caplog.records)
         for request in hung:
             request.join(30)
     finally:

@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import asyncio
+import logging
 import threading
 import time
 from collections.abc import Callable
@@ -15,6 +16,7 @@ from backend.jobqueue import worker_count
 from backend.schemas import Health
 
 router = APIRouter(prefix="/health", tags=["health"])
+log = logging.getLogger(__name__)
 
 #: Seconds /api/health waits for the archive and Redis (checked at the same time). Under
 #: docker-compose.yml's 5 s healthcheck timeout: a hung dependency, which the archive's
@@ -30,7 +32,8 @@ class SingleFlightCheck:
     another, so a hung archive or Redis holds one thread here, however often the
     healthcheck asks (a daemon thread: nor does it hold up the process's exit)."""
 
-    def __init__(self, check: Callable[[], Any]):
+    def __init__(self, name: str, check: Callable[[], Any]):
+        self.name = name
         self._check = check
         self._lock = threading.Lock()
         self._running: Future | None = None
@@ -48,6 +51,8 @@ class SingleFlightCheck:
         try:
             future.set_result(self._check())
         except BaseException as error:     # any failure reads as "not reachable"
+            log.warning("health check of the %s failed: %s: %s", self.name,
+                        type(error).__name__, error)
             future.set_exception(error)
 
 
@@ -64,8 +69,8 @@ class HealthChecks:
             queue.connection.ping()
             return worker_count(queue), queue.count
 
-        self.database = SingleFlightCheck(database)
-        self.redis = SingleFlightCheck(redis)
+        self.database = SingleFlightCheck("archive", database)
+        self.redis = SingleFlightCheck("queue (Redis)", redis)
 
 
 #: How often the endpoint looks whether its checks are done.
