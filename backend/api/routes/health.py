@@ -12,6 +12,7 @@ from fastapi import APIRouter, Request, Response
 from sqlalchemy import text
 
 import mesocrete
+from backend.api.deps import QueueDep
 from backend.jobqueue import worker_count
 from backend.schemas import Health
 
@@ -60,10 +61,9 @@ class HealthChecks:
     """The archive's and the queue's checks for one app."""
 
     def __init__(self, sessions, queue):
-        def database() -> bool:
+        def database() -> None:
             with sessions() as session:
                 session.execute(text("SELECT 1"))
-            return True
 
         def redis() -> tuple[int, int]:
             queue.connection.ping()
@@ -77,15 +77,13 @@ class HealthChecks:
 POLL_S = 0.01
 
 
-def _outcome(future: Future):
-    """The check's result, or None if it failed or is still running."""
-    if not future.done() or future.exception() is not None:
-        return None
-    return future.result()
+def _passed(future: Future) -> bool:
+    """Whether the check is done and did not fail."""
+    return future.done() and future.exception() is None
 
 
 @router.get("", response_model=Health, responses={503: {"model": Health}})
-async def health(request: Request, response: Response) -> Health:
+async def health(request: Request, queue: QueueDep, response: Response) -> Health:
     """Database and Redis reachable; RQ workers on the queue; jobs waiting. Answers within
     HEALTH_WAIT_S seconds: a check not done by then counts as unreachable.
 
@@ -96,13 +94,11 @@ async def health(request: Request, response: Response) -> Health:
     deadline = time.monotonic() + HEALTH_WAIT_S
     while not all(run.done() for run in runs) and time.monotonic() < deadline:
         await asyncio.sleep(POLL_S)
-    database = _outcome(runs[0]) is True
-    counts = _outcome(runs[1])
-    redis = counts is not None
-    workers, queued = counts if redis else (0, None)
+    database, redis = (_passed(run) for run in runs)
+    workers, queued = runs[1].result() if redis else (0, None)
     ok = database and redis
     if not ok:
         response.status_code = 503
     return Health(status="ok" if ok else "degraded", database=database, redis=redis,
-                  workers=workers, queue=request.app.state.queue.name, queued_jobs=queued,
+                  workers=workers, queue=queue.name, queued_jobs=queued,
                   version=mesocrete.__version__)
