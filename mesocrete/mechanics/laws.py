@@ -96,6 +96,8 @@ def tension_dissipated(opening, kn, tensile_force, crack_width_max):
 def cohesion_left(slip_total, slip_max):
     """g = 1 − slip_total/slip_max, clipped to [0, 1]: the share of the cohesion (and of
     the tension envelope) that shear damage has left."""
+    if slip_total == 0.0 and slip_max > 0.0:
+        return 1.0    # what the expression below gives then, without its division
     left = 1.0 - slip_total / slip_max
     return left if left > 0.0 else 0.0
 
@@ -131,7 +133,11 @@ def softening_normal(delta_n, kn, tensile_force, yield_deformation, crack_width_
     if opening * kn > tensile_force:
         failed |= FAILED_TENSION
     # Secant to the origin: on the envelope when elastic == opening, below it otherwise.
-    force = envelope * (elastic / opening)
+    # (elastic / opening is 1 exactly when the two are equal and finite: no division then)
+    if elastic == opening and opening < math.inf:
+        force = envelope
+    else:
+        force = envelope * (elastic / opening)
     return force, opening, plastic_n, failed, dissipated, 0.0
 
 
@@ -518,10 +524,11 @@ def softening_law(dn, ds, kn, ks, tensile_force, yield_deformation, crack_width_
     ratio = 1.0
     if opening * kn > tensile_force:
         ratio = tension_envelope(opening, kn, tensile_force, crack_width_max) / tensile_force
+    slip_before = slip_total
     fs, plastic_s, slip_total, failed, d_cohesion, d_friction = mohr_coulomb_shear(
         ds, ks, fn, cohesion, tan_friction, tan_residual, ratio, slip_max, plastic_s,
         slip_total, failed)
-    if fn > 0.0:
+    if fn > 0.0 and (slip_total != slip_before or failed & FAILED_SHEAR):
         # The slip of this step lowered the open spring's envelope: it loses that share of
         # its stored energy (½·Fn·δe), to shear. (Friction needs compression, so the
         # shear force above does not depend on a tensile Fn.)
