@@ -173,16 +173,13 @@ def gather_body(edge_force, offsets, edge_index, is_b, body):
     fx = 0.0
     fy = 0.0
     moment = 0.0
-    for k in range(offsets[body], offsets[body + 1]):
-        e = edge_index[k]
-        if is_b[k]:
-            fx -= edge_force[e, 0]
-            fy -= edge_force[e, 1]
-            moment += edge_force[e, 3]
-        else:
-            fx += edge_force[e, 0]
-            fy += edge_force[e, 1]
-            moment += edge_force[e, 2]
+    for k in range(np.uint64(offsets[body]), np.uint64(offsets[body + 1])):
+        e = np.uint64(edge_index[k])
+        side = np.uint64(is_b[k])
+        sign = 1.0 - 2.0 * side    # x − y is x + (−y), to the bit
+        fx += sign * edge_force[e, 0]
+        fy += sign * edge_force[e, 1]
+        moment += edge_force[e, np.uint64(2) + side]
     return fx, fy, moment
 
 
@@ -228,9 +225,10 @@ def _spring_forces_kernel(large, coupled):
         delta_n, delta_s, edge_force = response.delta_n, response.delta_s, \
             response.edge_force
         spring_work, dissipation = energy.spring_work, energy.dissipation
-        for e in prange(len(springs.kn)):
-            a = body_a[e]
-            b = body_b[e]
+        for e_signed in prange(len(springs.kn)):
+            e = np.uint64(e_signed)
+            a = np.uint64(body_a[e])
+            b = np.uint64(body_b[e])
             nx = normal[e, 0]
             ny = normal[e, 1]
             rotation_a = (0.0, 0.0, 0.0, 1.0)
@@ -239,12 +237,13 @@ def _spring_forces_kernel(large, coupled):
                 rotation_a = rotation_of(displacement[a, 2])
                 rotation_b = rotation_of(displacement[b, 2])
                 nx, ny = current_normal(normal, e, rotation_a, rotation_b)
-            kind = springs.law[e]
+            keeps = keeps_history(springs.law[e])
             fx_total = 0.0
             fy_total = 0.0
             moment_a = 0.0
             moment_b = 0.0
-            for p in range(2 * e, 2 * e + 2):
+            for j in range(2):
+                p = np.uint64(2) * e + np.uint64(j)
                 if large:
                     dn, ds = point_deformation_large(displacement, a, b, lever_a, lever_b,
                                                      p, rotation_a, rotation_b, nx, ny)
@@ -252,13 +251,16 @@ def _spring_forces_kernel(large, coupled):
                     dn, ds = point_deformation(displacement, a, b, lever_a, lever_b, p, nx,
                                                ny)
                 offset_before = plastic_n[p]
+                if keeps:
+                    point_history = (opening[p], offset_before, plastic_s[p], slip_total[p],
+                                     failed[p])
+                else:
+                    # the law returns these as it got them and they are not stored: not read
+                    point_history = (0.0, offset_before, 0.0, 0.0, np.int8(0))
                 fn, fs, opening_after, plastic_n_after, plastic_s_after, slip_after, \
                     failed_after, d_tension, d_cohesion, d_friction, d_compression, \
-                    d_plate = spring_law(
-                        dn, ds, springs, e,
-                        (opening[p], plastic_n[p], plastic_s[p], slip_total[p], failed[p]),
-                        coupled)
-                if keeps_history(kind):
+                    d_plate = spring_law(dn, ds, springs, e, point_history, coupled)
+                if keeps:
                     # the others return their history unchanged and dissipate nothing:
                     # no stores for them (a third of the springs, those in aggregates)
                     opening[p] = opening_after
@@ -346,13 +348,16 @@ def spring_forces(displacement, topology, springs, history, response, energy, la
 
 
 @njit(parallel=True, cache=True)
-def gather_and_integrate(edge_force, topology, bodies, damping, dt, motion, energy):
+def gather_and_integrate(edge_force, topology, bodies, damping, dt, motion, energy,
+                         sums=True):
     """Sum edge forces on every body; integrate the free ones.
 
     motion.body_force (n_bodies, 3) receives fx, fy, moment; for kinematic bodies
     (plates) it is the reaction the springs exert on them. motion.residual_sq: |f|² +
     (M/lever)²; energy.damping_work accumulates; energy.kinetic is the half-step kinetic
-    energy.
+    energy. sums=False leaves residual_sq and kinetic as they were (relax's steps
+    between checks, which do not read them: each is written anew at every step that
+    computes it, so the last step, always a check, leaves them as every step would).
     """
     free, mass, lever = bodies.free, bodies.mass, bodies.lever
     # the arrays the loop writes, out of their tuples (_spring_forces_kernel)
@@ -368,26 +373,28 @@ def gather_and_integrate(edge_force, topology, bodies, damping, dt, motion, ener
         body_force[body, 2] = moment
         if not free[body]:
             continue
-        scaled_moment = moment / lever[body]
-        residual_sq[body] = fx * fx + fy * fy + scaled_moment * scaled_moment
+        if sums:
+            scaled_moment = moment / lever[body]
+            residual_sq[body] = fx * fx + fy * fy + scaled_moment * scaled_moment
         kinetic = 0.0
         dissipated = 0.0
         for c in range(3):
             f = body_force[body, c]
             v_old = velocity[body, c]
-            # Local non-viscous damping (Cundall): opposes the motion with α|f|.
-            f_damp = 0.0
-            if v_old > 0.0:
-                f_damp = -damping * abs(f)
-            elif v_old < 0.0:
-                f_damp = damping * abs(f)
+            # Local non-viscous damping (Cundall): opposes the motion with α|f|: −α|f|
+            # for v > 0, α|f| for v < 0, 0 at rest, without a branch (±1·x and −α·x are
+            # −(α·x) and α·x to the bit)
+            opposing = (1.0 if v_old < 0.0 else 0.0) - (1.0 if v_old > 0.0 else 0.0)
+            f_damp = opposing * (damping * abs(f))
             v_new = v_old + dt * (f + f_damp) / mass[body, c]
             velocity[body, c] = v_new
             displacement[body, c] += v_new * dt
             dissipated -= f_damp * 0.5 * (v_old + v_new) * dt
-            kinetic += 0.5 * mass[body, c] * v_new * v_new
+            if sums:
+                kinetic += 0.5 * mass[body, c] * v_new * v_new
         damping_work[body] += dissipated
-        kinetic_energy[body] = kinetic
+        if sums:
+            kinetic_energy[body] = kinetic
 
 
 @njit(parallel=True, cache=True)
@@ -533,8 +540,11 @@ def _relax_kernel(large_kinematics, coupled):
                 _spring_forces_small_coupled(u, top, spr, hist, resp, ener)
             else:
                 _spring_forces_small_paper(u, top, spr, hist, resp, ener)
+            steps = step + 1
+            check = steps % check_every == 0 or steps == ramp_steps or steps == max_steps
+            # the residual and kinetic sums only where a check reads them
             gather_and_integrate(response.edge_force, topology, bodies, control.damping,
-                                 control.dt, motion, energy)
+                                 control.dt, motion, energy, check)
             reaction = control_reaction(body_force, driven, drive)
             if move != 0.0:
                 # The loading agent holds the plates against the springs' reaction R: its
@@ -543,8 +553,7 @@ def _relax_kernel(large_kinematics, coupled):
             if servo >= 0:
                 servo_step(loading, reaction, bodies.mass[servo, 0], control.damping,
                            control.dt, motion, energy)
-            steps = step + 1
-            if steps % check_every == 0 or steps == ramp_steps or steps == max_steps:
+            if check:
                 residual_total = _serial_sum(motion.residual_sq, free)
                 kinetic = _serial_sum(energy.kinetic, free)
                 if servo >= 0:
