@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -510,5 +511,22 @@ def dispatch(parser: argparse.ArgumentParser, argv: list[str] | None) -> int:
         return EXIT_FAILED
 
 
+def exit_without_teardown(code: int) -> None:
+    """End the process with `code` once the exit handlers have run, skipping the
+    interpreter's teardown: freeing numba's and LLVM's compiled code and every module's
+    objects took 0.1 s of a seed study's wall time (more under load), with nothing
+    left to release that the operating system does not. Only for a process that ends
+    here (`python -m mesocrete.cli`), never for a caller of main()."""
+    import atexit
+
+    atexit._run_exitfuncs()   # logging, multiprocessing's finalizers, weakref.finalize
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):   # a closed or broken pipe: nothing more to say
+            code = code or EXIT_FAILED
+    os._exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_without_teardown(main())
