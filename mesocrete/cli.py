@@ -513,10 +513,10 @@ def dispatch(parser: argparse.ArgumentParser, argv: list[str] | None) -> int:
 
 def exit_without_teardown(code: int) -> None:
     """End the process with `code` once the exit handlers have run, skipping the
-    interpreter's teardown: freeing numba's and LLVM's compiled code and every module's
-    objects took 0.1 s of a seed study's wall time (more under load), with nothing
-    left to release that the operating system does not. Only for a process that ends
-    here (`python -m mesocrete.cli`), never for a caller of main()."""
+    interpreter's teardown: freeing every module's objects and numba's and LLVM's
+    compiled code took about 0.1 s after a seed study (0.4 s CPU under load), with
+    nothing left to release that the operating system does not. Only for a process that
+    ends here (`python -m mesocrete.cli`), never for a caller of main()."""
     import atexit
 
     atexit._run_exitfuncs()   # logging, multiprocessing's finalizers, weakref.finalize
