@@ -3,6 +3,7 @@
     .venv/bin/python -m bench.bench_rate agree C3 --seeds 0 1 2   # errors vs the reference
     .venv/bin/python -m bench.bench_rate speed C2 C1 BR TPB       # full-curve time ratios
     .venv/bin/python -m bench.bench_rate cells 1250 5000 20000    # cost against the size
+    .venv/bin/python -m bench.bench_rate lab DT BR TPB BX --cell-size TPB=6   # lab tests
 
 agree: per seed, the preset's full curve by
   reference           the explicit method with a 16x slower ramp (plate_step_fraction
@@ -15,6 +16,11 @@ agree: per seed, the preset's full curve by
 each by studies.metrics.errors against the reference (strength, strain at peak, RMS of
 the whole curve / peak), with its steps and seconds; and the two sensitivities the issue
 compares: rate against rate at half speed, explicit preset against explicit 1e-5.
+lab: each lab test's full curve by the reference, the explicit preset, rate and rate at
+half speed, compared on the test's headline result (`labtests.LabTest.headline`; the
+biaxial tests on their largest stress, whose ratio's uniaxial run is the same for all)
+and its strength; --cell-size NAME=MM coarsens a test's mesh (a reference of TPB at its
+preset's 3 mm is hours).
 speed: each preset's full curve, explicit preset then rate, `--repeats` times (medians),
 compile excluded; the ratio of the medians. cells: the C1 geometry at about N cells, a
 full curve by rate (and by the explicit preset up to --explicit-max cells).
@@ -34,6 +40,7 @@ import numpy as np
 
 from mesocrete import __version__, preset
 from mesocrete.simulation import simulate, warm_up
+from mesocrete.spec import Solver
 from mesocrete.studies import metrics
 
 REFERENCE = {"solver.method": "explicit", "solver.plate_step_fraction": 0.05 / 16,
@@ -42,7 +49,8 @@ VARIANTS = {
     "explicit preset": {"solver.method": "explicit"},
     "explicit 1e-5": {"solver.method": "explicit", "solver.tolerance": 1e-5},
     "rate": {"solver.method": "rate"},
-    "rate, half speed": {"solver.method": "rate", "solver.rate_speed": 0.05},
+    "rate, half speed": {"solver.method": "rate",
+                         "solver.rate_speed": Solver().rate_speed / 2},
 }
 
 
@@ -100,6 +108,51 @@ def agree(name: str, seeds: list[int]) -> dict:
             curves["explicit preset"], curves["explicit 1e-5"], max_strain)
         out[f"{name} seed {seed}"] = rows
         print(json.dumps({f"{name} seed {seed}": rows}), flush=True)
+    return out
+
+
+def _lab_figures(spec, result) -> dict:
+    from mesocrete.labtests import lab_test
+
+    summary = result.summary
+    key = lab_test(spec.loading.test).headline[0]
+    if spec.loading.test == "biaxial":
+        key = "peak_stress_mpa"
+    return {"headline": key, "value": summary.get(key),
+            "peak_mpa": summary["peak_stress_mpa"], "steps": summary["steps"],
+            "damping_share": summary.get("damping_share_of_dissipation"),
+            "quasi_static": summary.get("quasi_static")}
+
+
+def lab(names: list[str], cell_sizes: dict[str, float]) -> dict:
+    """The lab tests' headline results by each method against the unbiased reference."""
+    warm_up()
+    out = {}
+    for name in names:
+        spec = preset(name)
+        if name in cell_sizes:
+            spec = spec.with_values({"geometry.cell_size_mm": cell_sizes[name]})
+        key = spec.with_values({"loading.n_frames": 0, "loading.deliver": "full",
+                                **REFERENCE}).spec_hash()[:16]
+        path = REFERENCE_CACHE / f"lab-reference-{key}-{__version__}.json"
+        if path.exists():
+            rows = {"reference": json.loads(path.read_text())}
+        else:
+            result, seconds = _run(spec, REFERENCE)
+            rows = {"reference": {**_lab_figures(spec, result), "wall_s": seconds}}
+            REFERENCE_CACHE.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps(rows["reference"]))
+        reference = rows["reference"]["value"]
+        for label, changes in VARIANTS.items():
+            if label == "explicit 1e-5":
+                continue
+            result, seconds = _run(spec, changes)
+            row = {**_lab_figures(spec, result), "wall_s": seconds}
+            if reference and row["value"] is not None:
+                row["error"] = row["value"] / reference - 1.0
+            rows[label] = row
+        out[f"{name} at {spec.geometry.cell_size_mm:g} mm"] = rows
+        print(json.dumps({name: rows}), flush=True)
     return out
 
 
@@ -174,11 +227,18 @@ def main() -> None:
     c = commands.add_parser("cells")
     c.add_argument("counts", type=int, nargs="+")
     c.add_argument("--explicit-max", type=int, default=5000)
-    for command in (a, s, c):
+    lab_parser = commands.add_parser("lab")
+    lab_parser.add_argument("presets", nargs="+")
+    lab_parser.add_argument("--cell-size", nargs="*", default=[],
+                            help="NAME=MM: that test's cell size")
+    for command in (a, s, c, lab_parser):
         command.add_argument("--out")
     args = parser.parse_args()
     if args.command == "agree":
         result = agree(args.preset, args.seeds)
+    elif args.command == "lab":
+        result = lab(args.presets, {name: float(mm) for name, mm in
+                                    (item.split("=") for item in args.cell_size)})
     elif args.command == "speed":
         result = speed(args.presets, args.repeats)
     else:

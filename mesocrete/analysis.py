@@ -5,6 +5,8 @@ the curve arrays (SimulationResult.curve)."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 #: The initial modulus and Poisson's ratio are fitted on the curve up to this fraction of
@@ -37,8 +39,10 @@ def _linear_rows(curve: dict[str, np.ndarray]) -> np.ndarray:
 
 
 def _slope_through_origin(x: np.ndarray, y: np.ndarray) -> float:
-    denominator = float(np.dot(x, x))
-    return float(np.dot(x, y) / denominator) if denominator > 0 else 0.0
+    # math.fsum, not np.dot: BLAS's dot groups its sums by the arrays' memory alignment,
+    # which changed the modulus's last bit between two runs of the same curve
+    denominator = math.fsum(x * x)
+    return math.fsum(x * y) / denominator if denominator > 0 else 0.0
 
 
 def initial_modulus(curve: dict[str, np.ndarray]) -> float:

@@ -516,7 +516,7 @@ def exit_without_teardown(code: int) -> None:
     interpreter's teardown: freeing every module's objects and numba's and LLVM's
     compiled code took about 0.1 s after a seed study (0.4 s CPU under load), with
     nothing left to release that the operating system does not. Only for a process that
-    ends here (`python -m mesocrete.cli`), never for a caller of main()."""
+    ends here (`console`), never for a caller of main()."""
     import atexit
 
     atexit._run_exitfuncs()   # logging, multiprocessing's finalizers, weakref.finalize
@@ -528,5 +528,10 @@ def exit_without_teardown(code: int) -> None:
     os._exit(code)
 
 
-if __name__ == "__main__":
+def console() -> None:
+    """The `mesocrete` command (pyproject's entry point) and `python -m mesocrete.cli`."""
     exit_without_teardown(main())
+
+
+if __name__ == "__main__":
+    console()

@@ -51,15 +51,19 @@ from .stiffness import (TimeStep, UnstableTimeStepError, assemble_stiffness, fre
                         stable_time_step)
 
 #: Before the peak the speed falls with the share φ of the plates' work that the springs
-#: dissipate (0 while elastic, about 0.5 at the peak): base / (1 + PHI_GAIN·φ̄), φ̄
-#: smoothed over PHI_SMOOTHING_PERIODS. The peak's rate bias grows with the speed there
-#: (C3: +0.5 % at 0.4 without it), the elastic stage's accuracy does not.
-PHI_GAIN = 4.0
+#: dissipate (0 while elastic, about 0.5 at the peak): ELASTIC_FACTOR × base /
+#: (1 + PHI_GAIN·φ̄), φ̄ smoothed over PHI_SMOOTHING_PERIODS. The peak's rate bias grows
+#: with the speed there (C3: +0.5 % at 0.4 without it), the elastic stage's accuracy does
+#: not: it runs at twice the base speed, and the approach to the peak (φ̄ ≈ 0.5) at a
+#: third of it, as with 1 / (1 + 4φ̄) before 0.10.0 (C3 seed 0: 7 % fewer steps, the peak
+#: 0.02 % higher).
+ELASTIC_FACTOR = 2.0
+PHI_GAIN = 10.0
 PHI_SMOOTHING_PERIODS = 1.0
 #: Once the stress is POST_PEAK_DROP below the peak the softening branch runs at this
-#: multiple of the base speed (C3 at 2x: the curve 2.7 % from the reference, 0.9 % at
-#: half the base speed throughout) ...
-POST_PEAK_FACTOR = 1.0
+#: multiple of the base speed (C3 seeds 0–2 at 2×: the curve 1.1–2.5 % from the unbiased
+#: reference, against 0.9–2.1 % at 1×; at 3× seed 0 found a spurious later peak) ...
+POST_PEAK_FACTOR = 2.0
 POST_PEAK_DROP = 0.02
 #: ... and, everywhere, the speed is cut in proportion to sqrt(KINETIC_TARGET / (K/U))
 #: where the kinetic energy K exceeds KINETIC_TARGET of the stored one U (K grows as v²).
@@ -335,7 +339,8 @@ class RateMethod:
         reaction = network.control_reaction(state.body_force)
         if reaction_floor > 0 and reaction < (1.0 - POST_PEAK_DROP) * reaction_floor:
             self.post_peak = True
-        factor = POST_PEAK_FACTOR if self.post_peak else 1.0 / (1.0 + PHI_GAIN * self.share)
+        factor = (POST_PEAK_FACTOR if self.post_peak
+                  else ELASTIC_FACTOR / (1.0 + PHI_GAIN * self.share))
         ratio = kinetic / stored if stored > 0 else 0.0
         if ratio > KINETIC_TARGET:
             factor = min(factor, math.sqrt(KINETIC_TARGET / ratio) * self.speed / self.base_speed)
