@@ -652,9 +652,10 @@ class SpecimenSpec(_Model):
         """The method that runs: solver.method, with 'auto' resolved by the question and
         the test, as the speed-versus-error study found (docs/SOLVER.md): implicit for an
         elastic modulus, where it wins; rate for the peak and the full curve in
-        compression, where it is 5-8x faster at the explicit preset's accuracy; explicit
-        for the other tests' peaks and curves, which the rate method overshoots by 1-5 %
-        today, and for a modulus the implicit method cannot compute."""
+        compression, tension and splitting (`LabTest.auto_rate`), where it is 3-8x
+        faster at the explicit preset's accuracy; explicit for bending and biaxial peaks
+        and curves, which the rate method misses by more today, and for a modulus the
+        implicit method cannot compute."""
         method = self.solver.method
         if method != "auto":
             return method

@@ -287,13 +287,14 @@ def test_compressive_softening_cap_is_optional_and_refuses_a_snap_back():
 
 # --- solver.method 'auto': the method the speed-versus-error study recommends -------------
 
-def test_auto_method_is_implicit_for_the_modulus_rate_for_compression_explicit_otherwise():
+def test_auto_method_is_implicit_for_the_modulus_rate_for_strengths_explicit_otherwise():
     assert SpecimenSpec().solver.method == "auto"
     for deliver, method in (("modulus", "implicit"), ("peak", "rate"), ("full", "rate")):
         assert build(loading={"deliver": deliver}).solution_method == method, deliver
-    for lab in ("DT", "BR", "TPB", "BX"):       # tension, splitting, bending, biaxial
-        assert preset(lab).with_deliver("full").solution_method == "explicit", lab
-        assert preset(lab).with_deliver("peak").solution_method == "explicit", lab
+    for lab, method in (("DT", "rate"), ("BR", "rate"),          # tension, splitting
+                        ("TPB", "explicit"), ("BX", "explicit")):  # bending, biaxial
+        assert preset(lab).with_deliver("full").solution_method == method, lab
+        assert preset(lab).with_deliver("peak").solution_method == method, lab
     for lab in ("DT", "BR", "TPB"):
         assert preset(lab).with_deliver("modulus").solution_method == "implicit", lab
     # where the implicit method does not apply, a modulus is explicit

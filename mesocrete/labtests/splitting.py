@@ -80,5 +80,8 @@ TEST = LabTest(
                       tied=True),
               Default("geometry.bearing_width_mm", source="geometry.width_mm", divisor=12.0)),
     check=check, shape="disc",
+    # the rate method's strength is the unbiased reference's to 0.03 % in 3x fewer steps
+    # (docs/notes/2026-12-24-rate-speed-0.10.md)
+    auto_rate=True,
     validation=validation,
 )

@@ -46,5 +46,8 @@ TEST = LabTest(
                               "the tension test glues the specimen to its plates: "
                               "plates.restraint must be 'bonded' (its default there)"),),
     curve_columns=("lateral_strain",),
+    # the rate method's strength is the unbiased reference's to 0.3 % in 8x fewer steps
+    # (docs/notes/2026-12-24-rate-speed-0.10.md)
+    auto_rate=True,
     validation=validation,
 )

@@ -34,16 +34,21 @@ PRESET_HASHES = {
 #: friction.
 CHANGED_IN_0_9 = {"BX": {"plates.friction_coefficient": 0.1},
                   "BX05": {"plates.friction_coefficient": 0.1}}
+#: ... and in 0.10.0 the method 'auto' resolves to (an auto spec hashes as that method):
+#: rate for tension and splitting, where it had been explicit.
+CHANGED_IN_0_10 = {"DT": {"solver.method": "explicit"}, "BR": {"solver.method": "explicit"}}
 
 
 def test_preset_hashes_are_unchanged_by_the_reworded_labels_and_the_new_default_law():
     # the paper's specimens state the paper's law: their hashes are those of 0.7.0
-    # the others, back on the paper's law and their 0.8.0 settings, hash as then
+    # the others, back on the paper's law and their 0.8.0 settings (and method), hash
+    # as then
     def as_before(name):
         spec = preset(name)
         if spec.materials.model != "paper":
             spec = spec.with_values({"materials.model": "paper",
-                                     **CHANGED_IN_0_9.get(name, {})})
+                                     **CHANGED_IN_0_9.get(name, {}),
+                                     **CHANGED_IN_0_10.get(name, {})})
         return spec.spec_hash()
 
     assert {name: as_before(name) for name in PRESET_HASHES} == PRESET_HASHES
