@@ -303,9 +303,8 @@ class RateMethod:
             target = min(self.speed, max(self._control(), self.first_step)
                          / (KINETIC_PERIODS * self.mode.period_steps))
             start = self.applied_speed      # 0 at the start: from rest
-            for k in range(SMOOTH_PIECES):
-                speed = start + (target - start) * (k + 1) / SMOOTH_PIECES
-                steps = min(piece, math.ceil(remaining / speed))
+            pieces, remaining = self._pieces(start, target, piece, remaining)
+            for speed, steps in pieces:
                 steps, status, ratio = relax(
                     network, state, self.timestep, max_steps=steps, ramp_steps=steps,
                     plate_step=speed, tolerance=0.0, reaction_floor=reaction_floor,
@@ -317,12 +316,31 @@ class RateMethod:
                 self.applied_speed = speed
                 if status not in (kernels.STATUS_MAX_ITERATIONS, kernels.STATUS_CONVERGED):
                     check_status(status, self.total_steps, self.timestep)
-                remaining -= steps * speed
-                if remaining <= 0.0:
-                    break
             self._adapt(reaction_floor)
         return IncrementOutcome(converged=True, advanced=True, iterations=steps_done,
                                 evaluations=steps_done, residual_ratio=ratio)
+
+    @staticmethod
+    def _pieces(start: float, target: float, piece: int,
+                remaining: float) -> tuple[list[tuple[float, int]], float]:
+        """(speed, steps) of the kernel calls of one chunk, SMOOTH_PIECES pieces from
+        start to target up to where the control has moved by remaining, and what remains
+        after them. Pieces at one speed are one call: at tolerance 0 the kernel's state
+        does not depend on where a call ends (the plates move by a step's speed at each
+        step), so this is the same run in fewer calls (most chunks after the peak keep
+        their speed); what remains is subtracted piece by piece, as the calls were."""
+        pieces: list[tuple[float, int]] = []
+        for k in range(SMOOTH_PIECES):
+            speed = start + (target - start) * (k + 1) / SMOOTH_PIECES
+            steps = min(piece, math.ceil(remaining / speed))
+            if pieces and pieces[-1][0] == speed:
+                pieces[-1] = (speed, pieces[-1][1] + steps)
+            else:
+                pieces.append((speed, steps))
+            remaining -= steps * speed
+            if remaining <= 0.0:
+                break
+        return pieces, remaining
 
     def _adapt(self, reaction_floor: float) -> None:
         """The next chunk's speed, from the state after this one (module docstring)."""
