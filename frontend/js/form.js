@@ -331,7 +331,7 @@ class SpecForm {
 const OPTION_LABELS = {
   "spec.loading.test": TEST_LABELS,
   // 'auto' is relabelled with the method it resolves to (SpecForm.showAutoMethod).
-  "spec.solver.method": { auto: "auto (implicit for the modulus, rate for compression, explicit otherwise)",
+  "spec.solver.method": { auto: "auto (implicit for the modulus, rate for compression, tension and splitting, explicit otherwise)",
                           implicit: "implicit (Newton)", explicit: "explicit (dynamic relaxation)" },
 };
 

@@ -92,7 +92,7 @@ def test_the_form_shows_each_tests_fields(page, live):
     # mid-edit, an invalid spec: 'auto' has its general label back, the note says why
     field(page, "geometry.cell_size_mm").fill("-1")
     expect(note).to_have_text(re.compile("^Not valid yet: .*cell_size_mm"))
-    expect(auto).to_have_text("auto (implicit for the modulus, rate for compression, explicit otherwise)")
+    expect(auto).to_have_text("auto (implicit for the modulus, rate for compression, tension and splitting, explicit otherwise)")
     field(page, "geometry.cell_size_mm").fill("2")
     expect(note).to_have_text(re.compile("^rate method"))
     # the peak of a compression specimen is rate at any size
