@@ -66,11 +66,16 @@ def _run(spec, changes: dict):
 REFERENCE_CACHE = Path("data/bench-cache")
 
 
-def _reference(spec):
-    """(curve, summary row) of the reference run of spec, from the cache when there."""
+def _reference_path(spec, kind: str, suffix: str) -> Path:
+    """Where the cache keeps the reference run of spec (by its spec hash and version)."""
     key = spec.with_values({"loading.n_frames": 0, "loading.deliver": "full",
                             **REFERENCE}).spec_hash()
-    path = REFERENCE_CACHE / f"reference-{key[:16]}-{__version__}.npz"
+    return REFERENCE_CACHE / f"{kind}-{key[:16]}-{__version__}.{suffix}"
+
+
+def _reference(spec):
+    """(curve, summary row) of the reference run of spec, from the cache when there."""
+    path = _reference_path(spec, "reference", "npz")
     if path.exists():
         stored = np.load(path, allow_pickle=False)
         curve = {k: stored[k] for k in stored.files if k != "_row"}
@@ -132,9 +137,7 @@ def lab(names: list[str], cell_sizes: dict[str, float]) -> dict:
         spec = preset(name)
         if name in cell_sizes:
             spec = spec.with_values({"geometry.cell_size_mm": cell_sizes[name]})
-        key = spec.with_values({"loading.n_frames": 0, "loading.deliver": "full",
-                                **REFERENCE}).spec_hash()[:16]
-        path = REFERENCE_CACHE / f"lab-reference-{key}-{__version__}.json"
+        path = _reference_path(spec, "lab-reference", "json")
         if path.exists():
             rows = {"reference": json.loads(path.read_text())}
         else:
