@@ -16,6 +16,8 @@ LONG_SPEC = {
     "geometry": {"width_mm": 40, "height_mm": 80, "cell_size_mm": 2},
     "aggregates": {"enabled": False},
     "loading": {"deliver": "full", "strain_increment": 2e-6, "min_strain_increment": 2e-7},
+    # settled tightly at every increment (the rate method finishes this curve in 2 s)
+    "solver": {"method": "explicit", "tolerance": 1e-6},
 }
 
 

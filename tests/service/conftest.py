@@ -23,12 +23,15 @@ SMALL_SPEC = {
     "loading": {"deliver": "peak"},
 }
 
-#: One that runs for minutes (the full softening branch): for canceling a running job.
+#: One that runs for minutes (the full softening branch, the explicit method settling each
+#: small increment tightly; the rate method would finish it in a second): for canceling a
+#: running job.
 LONG_SPEC = {
     "name": "long",
-    "geometry": {"width_mm": 25, "height_mm": 50, "cell_size_mm": 2.5},
+    "geometry": {"width_mm": 40, "height_mm": 80, "cell_size_mm": 2.5},
     "aggregates": {"enabled": False},
-    "loading": {"deliver": "full"},
+    "loading": {"deliver": "full", "strain_increment": 2e-6, "min_strain_increment": 2e-7},
+    "solver": {"method": "explicit", "tolerance": 1e-6},
 }
 
 

@@ -20,9 +20,11 @@ from ..network import free_port
 ROOT = Path(__file__).resolve().parents[2]
 TINY = {"geometry": {"width_mm": 16, "height_mm": 32, "cell_size_mm": 2.5},
         "aggregates": {"enabled": False}, "loading": {"deliver": "peak", "n_frames": 3}}
-#: Runs for a minute or more: still running when its worker is killed, and at Ctrl-C.
+#: Runs for minutes (the explicit method settling each increment tightly; the rate method
+#: would finish it in seconds): still running when its worker is killed, and at Ctrl-C.
 LONG = {"geometry": {"width_mm": 60, "height_mm": 120, "cell_size_mm": 2},
-        "aggregates": {"enabled": False}, "loading": {"deliver": "full"}}
+        "aggregates": {"enabled": False}, "loading": {"deliver": "full"},
+        "solver": {"method": "explicit", "tolerance": 1e-6}}
 
 
 def _children(pid: int) -> list[int]:
