@@ -22,7 +22,8 @@ biaxial tests on their largest stress, whose ratio's uniaxial run is the same fo
 and its strength; --cell-size NAME=MM coarsens a test's mesh (a reference of TPB at its
 preset's 3 mm is hours).
 speed: each preset's full curve, explicit preset then rate, `--repeats` times (medians),
-compile excluded; the ratio of the medians. cells: the C1 geometry at about N cells, a
+compile excluded; the ratio of the medians, each run's seconds, the step ratio (which
+load does not change) and what a rate step cost in explicit steps. cells: the C1 geometry at about N cells, a
 full curve by rate (and by the explicit preset up to --explicit-max cells).
 Prints JSON (one object per command) and, with --out, writes it there.
 """
@@ -172,9 +173,15 @@ def speed(names: list[str], repeats: int) -> dict:
                 times[method].append(seconds)
                 steps[method] = result.summary["steps"]
         median = {method: statistics.median(values) for method, values in times.items()}
+        step_ratio = steps["explicit"] / steps["rate"]
+        speed_up = median["explicit"] / median["rate"]
         out[name] = {"explicit_s": median["explicit"], "rate_s": median["rate"],
-                     "speed_up": median["explicit"] / median["rate"],
+                     "speed_up": speed_up,
                      "explicit_steps": steps["explicit"], "rate_steps": steps["rate"],
+                     # steps do not depend on the machine's load, seconds do: the time
+                     # ratio is the step ratio over a rate step's cost in explicit steps
+                     "step_ratio": step_ratio, "rate_step_cost": step_ratio / speed_up,
+                     "explicit_s_each": times["explicit"], "rate_s_each": times["rate"],
                      "repeats": repeats}
         print(json.dumps({name: out[name]}), flush=True)
     return out
@@ -214,7 +221,8 @@ def rows(quick: bool) -> list:
                        row["explicit_s"] / row["rate_s"],
                        f"speed-up over the explicit preset ({row['explicit_s']:.1f} s, "
                        f"{row['explicit_steps']:,} steps) in the same run; rate "
-                       f"{row['rate_steps']:,} steps"))
+                       f"{row['rate_steps']:,} steps ({row['step_ratio']:.2f}× fewer; a "
+                       f"rate step cost {row['rate_step_cost']:.2f} explicit steps)"))
     return out
 
 
