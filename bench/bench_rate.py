@@ -23,8 +23,9 @@ and its strength; --cell-size NAME=MM coarsens a test's mesh (a reference of TPB
 preset's 3 mm is hours).
 speed: each preset's full curve, explicit preset then rate, `--repeats` times (medians),
 compile excluded; the ratio of the medians, each run's seconds, the step ratio (which
-load does not change) and what a rate step cost in explicit steps. cells: the C1 geometry at about N cells, a
-full curve by rate (and by the explicit preset up to --explicit-max cells).
+load does not change) and what a rate step cost in explicit steps. cells: the C1
+geometry at about N cells, a full curve by rate (and by the explicit preset up to
+--explicit-max cells).
 Prints JSON (one object per command) and, with --out, writes it there.
 """
 
@@ -130,6 +131,18 @@ def _lab_figures(spec, result) -> dict:
             "quasi_static": summary.get("quasi_static")}
 
 
+def _lab_reference(spec) -> dict:
+    """The reference run's lab figures (_lab_figures) for spec, from the cache when there."""
+    path = _reference_path(spec, "lab-reference", "json")
+    if path.exists():
+        return json.loads(path.read_text())
+    result, seconds = _run(spec, REFERENCE)
+    row = {**_lab_figures(spec, result), "wall_s": seconds}
+    REFERENCE_CACHE.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(row))
+    return row
+
+
 def lab(names: list[str], cell_sizes: dict[str, float]) -> dict:
     """The lab tests' headline results by each method against the unbiased reference."""
     warm_up()
@@ -138,14 +151,7 @@ def lab(names: list[str], cell_sizes: dict[str, float]) -> dict:
         spec = preset(name)
         if name in cell_sizes:
             spec = spec.with_values({"geometry.cell_size_mm": cell_sizes[name]})
-        path = _reference_path(spec, "lab-reference", "json")
-        if path.exists():
-            rows = {"reference": json.loads(path.read_text())}
-        else:
-            result, seconds = _run(spec, REFERENCE)
-            rows = {"reference": {**_lab_figures(spec, result), "wall_s": seconds}}
-            REFERENCE_CACHE.mkdir(parents=True, exist_ok=True)
-            path.write_text(json.dumps(rows["reference"]))
+        rows = {"reference": _lab_reference(spec)}
         reference = rows["reference"]["value"]
         for label, changes in VARIANTS.items():
             if label == "explicit 1e-5":

@@ -68,7 +68,7 @@ def relax(network: Network, state: SolverState, timestep: TimeStep, *, max_steps
     threads = numba.get_num_threads()
     numba.set_num_threads(solver_threads(network, threads))
     try:
-        return kernels.relax_of(large, kernels.has_coupled(network.law))(
+        return kernels.relax_of(large, network.has_coupled)(
             control, network.loading, network.topology, network.springs, bodies,
             state.motion, state.history, state.response, state.energy)
     finally:

@@ -163,6 +163,15 @@ class Network:
                                     self.yield_deformation, self.shear_strength,
                                     self.crack_width_max)
 
+    @cached_property
+    def has_coupled(self) -> bool:
+        """Whether the kernels' coupled specialisation must run this network
+        (kernels.has_coupled), derived once: the rate method calls the kernel every few
+        steps."""
+        from .kernels import has_coupled
+
+        return has_coupled(self.law)
+
     @property
     def loading(self) -> Loading:
         return Loading(driven=self.driven, drive=self.drive, servo=int(self.servo_body),

@@ -24,8 +24,8 @@ numba's threading layer not started yet, as in `mesocrete study seeds`, whose wo
 then start with this process's imports at once (`mesocrete study convergence` warms its
 kernels up first, which starts the layer). Otherwise they are spawned: GNU OpenMP
 does not survive a fork (threading_layers), and forking a process with other threads
-can copy a lock one of them holds. Before a fork this process sets up numba's compiler
-registries once, so that forked workers start with them; each worker then loads the
+can copy a lock one of them holds. Before a fork this process imports the solver and
+sets up numba's compiler registries once, so that forked workers start with them; each worker then loads the
 kernels themselves from numba's cache on its first run, as this process does. Like any
 multiprocessing code, a script that calls a study must guard its top level with
 `if __name__ == "__main__":`, since a spawned worker imports the script that started it.
@@ -205,7 +205,7 @@ class _SideBySide:
 
     def start(self, n: int) -> None:
         if self.context.get_start_method() == "fork":
-            _set_up_numba_compiler()
+            _prepare_fork()
         for _ in range(n):
             here, there = self.context.Pipe(duplex=False)
             process = self.context.Process(
@@ -283,12 +283,15 @@ class _SideBySide:
                 self.recorded.add(position)
 
 
-def _set_up_numba_compiler() -> None:
-    """numba's lowering registries, set up here once before the workers fork, so that
-    each starts with them. numba sets them up on a process's first kernel, even one
-    loaded from its cache: 0.1 s CPU, most of the cost of loading the kernels. Starts no
-    thread (fork stays safe); where numba's internals differ, each process sets them up
-    on its first kernel as before."""
+def _prepare_fork() -> None:
+    """What every forked worker needs, done here once before the fork so that each starts
+    with it: the solver's modules (0.12 s CPU to import in each worker) and numba's
+    lowering registries, which numba sets up on a process's first kernel, even one loaded
+    from its cache (0.1 s CPU, most of the cost of loading the kernels). Starts no thread
+    (fork stays safe); where numba's internals differ, each process sets the registries
+    up on its first kernel as before."""
+    from .. import simulation  # noqa: F401
+
     try:
         from numba.core.registry import cpu_target
 

@@ -91,10 +91,6 @@ def run_seed_study(spec: SpecimenSpec, seeds: Sequence[int], *,
         if on_run is not None:
             on_run(index, len(seeds), row["seed"], row)
 
-    # Imported before run_all forks its workers, so that they start with the solver's
-    # modules (0.12 s CPU each) instead of importing them again on their first run.
-    from .. import simulation  # noqa: F401
-
     run_all(seed_row, [spec.with_seed(seed) for seed in seeds], on_result=finished,
             processes=processes)
     return study
