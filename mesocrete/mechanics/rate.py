@@ -20,11 +20,18 @@ specimen's lowest period: that mode (a lateral sway of the specimen between its 
 takes no part in the drive's load (its participation is 0.000 on C2, C3 and C5, against
 0.81 for the mode T measures) and is 1.8 (C2, C3) to 4.2 (C5, H/D = 8) times slower.
 
+While nothing has cracked or yielded, every change of the plates' speed changes each
+body's velocity by that of the elastic network's static field (`unit_control_field`):
+a constant-speed motion along that field is balanced at every step, so the start from
+rest excites no transient (the first curve points' reaction imbalance falls from 3–7 %
+to below 2 %, C2, C3).
+
 Every quarter period the speed is set again (and changed smoothly over the next quarter):
 it falls with the share of the plates' work the springs dissipate before the peak (the
 peak's rate bias grows with the speed there), runs at POST_PEAK_FACTOR on the softening
 branch, is cut wherever the kinetic energy exceeds KINETIC_TARGET of the stored one, and
-never exceeds the control reached so far per KINETIC_PERIODS periods (a start from rest).
+never exceeds the control reached so far per KINETIC_PERIODS periods (the start, where K/U
+is the steady motion's (v / u ω)²; from rest under a servo KINETIC_PERIODS_FROM_REST).
 
 Each curve point records what says the path was quasi-static (`quasi_static_measures`):
 kinetic over stored energy, the out-of-balance ratio, and the plates' reactions' imbalance
@@ -75,19 +82,25 @@ RATE_MIN_FACTOR = 0.05
 CHUNK_PERIODS = 0.25
 SMOOTH_PIECES = 4
 #: The plates never move faster than the control reached so far (at least the first
-#: increment's) per this many loading periods: a specimen loaded from rest at speed v holds
-#: kinetic energy K ≈ U / (12 (u / v T)²) (the fixed-fixed bar), so this would keep K/U
-#: near 0.25 %; the stepwise start rings more (up to 1.7 % at 3 periods on a small
-#: specimen with aggregates and friction plates, 0.25 % at 6).
-KINETIC_PERIODS = 6.0
+#: increment's) per this many loading periods. While the network is elastic the bodies
+#: follow each change of the plates' speed (RateMethod._follow_speed), so the start
+#: excites no transient; what K/U is left is the steady motion's own kinetic energy,
+#: K/U ≈ (v / u ω)², which 4 periods keep below 0.6 % (C2, C3, DT, BR: 0.24–0.63 % at
+#: the most before the peak; at 3 periods 1.1 %). A start from rest without the
+#: following (under a servo) rings, and keeps 6 periods (its K/U near 0.5 %).
+KINETIC_PERIODS = 4.0
+KINETIC_PERIODS_FROM_REST = 6.0
 
 #: A curve point is flagged (not quasi-static) beyond any of these.
 KINETIC_LIMIT = 1e-2        # kinetic / stored energy
 IMBALANCE_LIMIT = 2e-2      # |Σ plate forces along the load| / max(|R|, peak R so far)
 
-#: The base speed is rounded to this many significant digits, so that the last digits of
-#: the sparse factorization (which may depend on its threads) cannot change the run.
+#: The base speed is rounded to this many significant digits, and the elastic field the
+#: bodies follow (_follow_speed) to a grid of 10^-FIELD_DIGITS of its largest entry, so
+#: that the last digits of the sparse factorization (which may depend on its threads)
+#: cannot change the run.
 SPEED_DIGITS = 4
+FIELD_DIGITS = 9
 
 
 @dataclass(frozen=True)
@@ -135,11 +148,9 @@ def loading_mode(network: Network, timestep: TimeStep, stiffness=None,
     return LoadingMode(period=period, period_steps=period / timestep.dt)
 
 
-def first_cracking_control(network: Network, stiffness, factored=None) -> float:
-    """The control displacement (mm) at which the elastic network first reaches a
-    spring's strength: in tension (F_t/kn of opening) or in Mohr–Coulomb shear (cohesion
-    plus friction on the compressive normal force), from one static solve for a unit
-    control. Where the loading's own nonlinearity starts, whatever the test."""
+def unit_control_field(network: Network, stiffness, factored=None) -> np.ndarray:
+    """(n_bodies, 3) the elastic network's displacement for a unit control (the driven
+    plates moved by their drive, the other plates held): one static solve."""
     dofs, _, factor = factored or _free_stiffness(network, stiffness)
     size = 3 * network.n_bodies
     prescribed = np.zeros(size)
@@ -147,7 +158,17 @@ def first_cracking_control(network: Network, stiffness, factored=None) -> float:
     held = np.setdiff1d(np.arange(size), dofs)
     u = prescribed.copy()
     u[dofs] = factor.solve(-(stiffness[dofs][:, held] @ prescribed[held]))
-    u = u.reshape(-1, 3)
+    return u.reshape(-1, 3)
+
+
+def first_cracking_control(network: Network, stiffness, factored=None,
+                           unit_field: np.ndarray | None = None) -> float:
+    """The control displacement (mm) at which the elastic network first reaches a
+    spring's strength: in tension (F_t/kn of opening) or in Mohr–Coulomb shear (cohesion
+    plus friction on the compressive normal force), from one static solve for a unit
+    control (unit_control_field, when the caller has it). Where the loading's own
+    nonlinearity starts, whatever the test."""
+    u = unit_control_field(network, stiffness, factored) if unit_field is None else unit_field
     cracking = np.flatnonzero(np.isin(network.law, CRACKING_LAWS))
     if not len(cracking):
         return math.inf
@@ -186,6 +207,15 @@ def speed_network(mesh: Mesh, network: Network, spec: SpecimenSpec) -> Network:
 
 def _rounded(value: float, digits: int = SPEED_DIGITS) -> float:
     return float(f"{value:.{digits - 1}e}")
+
+
+def _on_grid(field: np.ndarray, digits: int = FIELD_DIGITS) -> np.ndarray:
+    """field rounded to a grid of 10^-digits of its largest entry (as the base speed is
+    rounded: the bodies' velocities are set from it)."""
+    scale = float(np.max(np.abs(field)))
+    if scale == 0.0:
+        return field
+    return np.round(field / scale, digits) * scale
 
 
 def plate_forces(network: Network, state: SolverState) -> tuple[float, float]:
@@ -250,8 +280,10 @@ class RateMethod:
         self.large = solver.kinematics == "large"
         factored = _free_stiffness(network, stiffness)
         self.mode = loading_mode(network, self.timestep, stiffness, factored)
+        self.unit_field = _on_grid(unit_control_field(network, stiffness, factored))
         if speed_reference is None or speed_reference is network:
-            self.first_cracking = first_cracking_control(network, stiffness, factored)
+            self.first_cracking = first_cracking_control(network, stiffness, factored,
+                                                         self.unit_field)
         else:
             self.first_cracking = first_cracking_control(
                 speed_reference, assemble_stiffness(speed_reference))
@@ -273,6 +305,12 @@ class RateMethod:
             self.cmod_gain = cmod_servo_gain(self.mode.period_steps) / self.cmod_ratio
             self.base_speed = _rounded(self.base_speed * self.cmod_ratio)
             self.speed = self.base_speed
+        # the bodies follow the elastic network's field while nothing has cracked
+        # (_follow_speed); not under a servo (CMOD control, a force-controlled plate),
+        # whose plates' speed the unit field does not give
+        self.follows_elastic = self.cmod_gain == 0.0 and network.servo_body < 0
+        self.start_periods = (KINETIC_PERIODS if self.follows_elastic
+                              else KINETIC_PERIODS_FROM_REST)
         self.post_peak = False
         self.share = 0.0            # φ̄, the smoothed dissipated share of the work
         self.last_work = 0.0
@@ -301,10 +339,14 @@ class RateMethod:
         move_max = 4.0 * self.base_speed / self.cmod_ratio
         while remaining > 0.0:
             target = min(self.speed, max(self._control(), self.first_step)
-                         / (KINETIC_PERIODS * self.mode.period_steps))
+                         / (self.start_periods * self.mode.period_steps))
+            if self.follows_elastic:
+                self.follows_elastic = self._elastic()
             start = self.applied_speed      # 0 at the start: from rest
             pieces, remaining = self._pieces(start, target, piece, remaining)
             for speed, steps in pieces:
+                if self.follows_elastic:
+                    self._follow_speed(speed)
                 steps, status, ratio = relax(
                     network, state, self.timestep, max_steps=steps, ramp_steps=steps,
                     plate_step=speed, tolerance=0.0, reaction_floor=reaction_floor,
@@ -319,6 +361,34 @@ class RateMethod:
             self._adapt(reaction_floor)
         return IncrementOutcome(converged=True, advanced=True, iterations=steps_done,
                                 evaluations=steps_done, residual_ratio=ratio)
+
+    def _elastic(self) -> bool:
+        """No spring has cracked, slid to failure or yielded in compression yet (a plate
+        contact's sliding aside: the platens slide from the first step)."""
+        state = self.state
+        return not (state.failed.any() or state.plastic_n.any())
+
+    def _follow_speed(self, speed: float) -> None:
+        """Change every free body's velocity, and its lead on the plates, by that of the
+        elastic network under the plates' change of speed (unit_field per unit of
+        control): a constant-speed motion of an elastic network along its static field
+        is balanced at every step, so the start from rest and each change of speed load
+        it without a transient (an elastic run is the static solution to 1e-10). The
+        change of kinetic energy is booked as the loading agent's work; the lead's
+        (second order in a step's move) is in the springs' work."""
+        if speed == self.applied_speed:
+            return
+        state, free = self.state, self.network.free
+        mass = self.timestep.mass[free]
+        before = 0.5 * float(np.sum(mass * state.velocity[free] ** 2))
+        # the steady motion of the central differences: the bodies a step's move ahead
+        # of the plates (the step moves the plates first, then balances the bodies)
+        change = (speed - self.applied_speed) * self.unit_field[free]
+        state.velocity[free] += change / self.timestep.dt
+        state.displacement[free] += change
+        after = 0.5 * float(np.sum(mass * state.velocity[free] ** 2))
+        state.external_work[0] += after - before
+        self.applied_speed = speed
 
     @staticmethod
     def _pieces(start: float, target: float, piece: int,

@@ -145,6 +145,33 @@ def test_an_elastic_rate_run_reaches_the_exact_elastic_stiffness(mortar_network)
     assert curve["kinetic_ratio"][-1] < KINETIC_LIMIT
 
 
+def test_an_elastic_network_follows_its_static_solution_at_every_point(mortar_network):
+    """While nothing cracks, the bodies follow the elastic field at the plates' speed
+    (RateMethod._follow_speed): every curve point of an elastic run, from the first on,
+    is the static solution (secant modulus exact, the plates' reactions balanced), the
+    local damping takes nothing and the energy balance closes with the kinetic energy of
+    the steady motion booked as the plates' work."""
+    from .conftest import exact_elastic
+
+    spec, _, network = mortar_network
+    result = simulate(spec.with_values({"solver.method": "rate", "loading.deliver": "peak",
+                                        "loading.max_strain": 0.002,
+                                        "materials.mortar.tensile_strength_mpa": 50.0}))
+    curve = result.curve
+    assert curve["n_cracked"][-1] == 0 and len(curve["strain"]) > 50
+    _, reaction, _ = exact_elastic(network, 1e-3)
+    exact_modulus = reaction / 1e-3 * spec.geometry.height_mm / spec.geometry.width_mm
+    secant = curve["stress_mpa"] / curve["strain"]
+    assert np.abs(secant / exact_modulus - 1.0).max() < 1e-8
+    assert curve["reaction_imbalance"].max() < 1e-8
+    work = curve["external_work"][-1]
+    assert curve["damping_energy"][-1] < 1e-8 * work
+    held = curve["elastic_energy"][-1] + curve["kinetic_energy"][-1]
+    assert held == pytest.approx(work, rel=1e-9)
+    # the steady motion's own kinetic energy, K/U = (v / u ω)², under the start's cap
+    assert curve["kinetic_ratio"].max() < KINETIC_LIMIT
+
+
 def test_energy_balance_with_every_term_and_the_dampings_share():
     spec = small_spec(aggregates=True, loading={"deliver": "peak"},
                       plates={"restraint": "friction"}, solver={"method": "rate"})
