@@ -39,6 +39,10 @@ ENERGY_LIMIT_FACTOR = 2.0
 PARALLEL_MIN_EDGES = int(os.environ.get("MESOCRETE_PARALLEL_MIN_EDGES", "2000"))
 
 
+#: relax's plate_steps when every ramp step moves by plate_step
+NO_SCHEDULE = np.zeros(0)
+
+
 def solver_threads(network: Network, available: int) -> int:
     """Threads the relaxation of this network uses (1 below PARALLEL_MIN_EDGES)."""
     return available if network.n_edges >= PARALLEL_MIN_EDGES else 1
@@ -49,21 +53,26 @@ def relax(network: Network, state: SolverState, timestep: TimeStep, *, max_steps
           reaction_floor: float = 0.0, check_every: int, damping: float,
           energy_limit_factor: float = ENERGY_LIMIT_FACTOR,
           cmod_gain: float = 0.0, cmod_target: np.ndarray | None = None,
-          move_max: float = 0.0, large: bool = False) -> tuple[int, int, float]:
+          move_max: float = 0.0, large: bool = False,
+          plate_steps: np.ndarray | None = None) -> tuple[int, int, float]:
     """One call of the relaxation kernel; returns (steps, status, residual ratio).
 
     Converged: out-of-balance norm ≤ tolerance · max(|plate reaction|, reaction_floor).
     cmod_gain > 0: CMOD control (kernels.relax), plate_step then raises the CMOD target.
     large: large kinematics (solver.kinematics, kernels.spring_forces).
+    plate_steps: the control of each of the ramp_steps steps, in place of plate_step.
     """
     if cmod_target is None:
         cmod_target = np.zeros(1)
+    if plate_steps is None:
+        plate_steps = NO_SCHEDULE
     control = Control(
         max_steps=int(max_steps), ramp_steps=int(ramp_steps), plate_step=float(plate_step),
         tolerance=float(tolerance), reaction_floor=float(reaction_floor),
         check_every=int(check_every), energy_limit_factor=float(energy_limit_factor),
         damping=float(damping), dt=float(timestep.dt), cmod_gain=float(cmod_gain),
-        move_max=float(move_max), cmod_target=cmod_target, large=bool(large))
+        move_max=float(move_max), cmod_target=cmod_target, large=bool(large),
+        plate_steps=plate_steps)
     bodies = Bodies(network.free, timestep.mass, network.lever)
     threads = numba.get_num_threads()
     numba.set_num_threads(solver_threads(network, threads))

@@ -138,7 +138,8 @@ class Loading(NamedTuple):
 
 
 class Control(NamedTuple):
-    """The settings of one relaxation call (kernels.relax), scalars but cmod_target."""
+    """The settings of one relaxation call (kernels.relax), scalars but cmod_target and
+    plate_steps."""
 
     max_steps: int                 # steps at most
     ramp_steps: int                # steps over which the plates (or the target) move
@@ -153,3 +154,6 @@ class Control(NamedTuple):
     move_max: float                # CMOD control's largest head move per step, mm
     cmod_target: np.ndarray        # (1,) CMOD target, mm, in/out
     large: bool                    # large kinematics (kernels' module docstring)
+    #: (ramp_steps,) the control of each ramp step, mm, in place of plate_step (the rate
+    #: method's speed changes within one call); empty: plate_step at every ramp step
+    plate_steps: np.ndarray

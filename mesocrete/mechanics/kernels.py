@@ -475,7 +475,8 @@ def _relax_kernel(large_kinematics, coupled):
     @njit(cache=True)
     def relax_specialised(control, loading, topology, springs, bodies, motion, history,
                           response, energy):
-        """Move the driven plates by plate_step·drive per step for ramp_steps steps, then
+        """Move the driven plates by plate_step·drive per step (control.plate_steps[step]
+        where given) for ramp_steps steps, then
         hold them and relax until the out-of-balance norm ≤ tolerance · max(|control
         reaction|, reaction_floor) (the solver passes the peak reaction reached so far as
         the floor); control, loading, ...: kernel_state's tuples. A servo plate
@@ -505,6 +506,8 @@ def _relax_kernel(large_kinematics, coupled):
         tolerance, check_every = control.tolerance, control.check_every
         cmod_gain, move_max, cmod_target = control.cmod_gain, control.move_max, \
             control.cmod_target
+        schedule = control.plate_steps
+        scheduled = len(schedule) > 0
         driven, drive, servo = loading.driven, loading.drive, loading.servo
         displacement, body_force = motion.displacement, motion.body_force
         free = bodies.free
@@ -515,10 +518,11 @@ def _relax_kernel(large_kinematics, coupled):
         for step in range(max_steps):
             moving = step < ramp_steps
             reaction_before = control_reaction(body_force, driven, drive)
-            move = plate_step if moving else 0.0
+            step_control = schedule[step] if scheduled and moving else plate_step
+            move = step_control if moving else 0.0
             if cmod_gain > 0.0:
                 if moving:
-                    cmod_target[0] += plate_step
+                    cmod_target[0] += step_control
                 cmod_error = cmod_target[0] - crack_mouth(displacement, loading.cmod_cells,
                                                           loading.cmod_heights)
                 move = min(max(cmod_gain * cmod_error, -move_max), move_max)

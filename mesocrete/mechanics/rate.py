@@ -344,7 +344,15 @@ class RateMethod:
                 self.follows_elastic = self._elastic()
             start = self.applied_speed      # 0 at the start: from rest
             pieces, remaining = self._pieces(start, target, piece, remaining)
-            for speed, steps in pieces:
+            # while the bodies follow the elastic field, a call per piece (the velocities
+            # change between them); then one call for the chunk, each step's control
+            # given (at tolerance 0 the state does not depend on where a call ends)
+            calls = (pieces if self.follows_elastic or len(pieces) == 1
+                     else [(pieces[-1][0], sum(steps for _, steps in pieces),
+                            np.repeat([speed for speed, _ in pieces],
+                                      [steps for _, steps in pieces]))])
+            for call in calls:
+                speed, steps = call[0], call[1]
                 if self.follows_elastic:
                     self._follow_speed(speed)
                 steps, status, ratio = relax(
@@ -352,7 +360,8 @@ class RateMethod:
                     plate_step=speed, tolerance=0.0, reaction_floor=reaction_floor,
                     check_every=self.solver.check_every, damping=self.damping,
                     cmod_gain=self.cmod_gain, cmod_target=self.cmod_target,
-                    move_max=move_max, large=self.large)
+                    move_max=move_max, large=self.large,
+                    plate_steps=call[2] if len(call) > 2 else None)
                 self.total_steps += steps
                 steps_done += steps
                 self.applied_speed = speed
