@@ -410,6 +410,18 @@ def stored_energies(springs, history, response, out):
 
 
 @njit(cache=True)
+def column_sums(values):
+    """(n, m) -> (m,): each column summed row by row, as numpy's axis-0 sum of a C-order
+    array adds its rows (the same bits), without its overhead for a few columns (C2's
+    dissipation by mechanism: 60 µs against 250)."""
+    out = np.zeros(values.shape[1])
+    for i in range(values.shape[0]):
+        for j in range(values.shape[1]):
+            out[j] += values[i, j]
+    return out
+
+
+@njit(cache=True)
 def _serial_sum(values, free):
     total = 0.0
     for i in range(len(values)):

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .kernel_state import Energy, History, Motion, Response
-from .kernels import stored_energies
+from .kernels import column_sums, stored_energies
 from .laws import MECHANISMS
 from .network import Network
 
@@ -118,5 +118,5 @@ class SolverState:
             # the dissipated energy by mechanism (laws.py); their sum is dissipated_energy
             # up to the O(Δ²) difference of the trapezoidal work and the return mapping
             **{f"dissipated_{name}": float(total) for name, total in
-               zip(MECHANISMS, self.dissipation.sum(axis=0))},
+               zip(MECHANISMS, column_sums(self.dissipation))},
         }
