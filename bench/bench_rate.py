@@ -23,7 +23,8 @@ and its strength; --cell-size NAME=MM coarsens a test's mesh (a reference of TPB
 preset's 3 mm is hours).
 speed: each preset's full curve, explicit preset then rate, `--repeats` times (medians),
 compile excluded; the ratio of the medians, each run's seconds, the step ratio (which
-load does not change) and what a rate step cost in explicit steps. cells: the C1
+load does not change), what a rate step cost in explicit steps, and the ratio of the
+median CPU seconds (which other jobs' load moves less). cells: the C1
 geometry at about N cells, a full curve by rate (and by the explicit preset up to
 --explicit-max cells).
 Prints JSON (one object per command) and, with --out, writes it there.
@@ -56,10 +57,14 @@ VARIANTS = {
 }
 
 
-def _run(spec, changes: dict):
-    started = time.perf_counter()
+def _run(spec, changes: dict, cpu: list | None = None):
+    """(result, wall seconds) of spec's full curve; cpu, when given, gets the process's
+    CPU seconds of it appended (all threads)."""
+    started, started_cpu = time.perf_counter(), time.process_time()
     result = simulate(spec.with_values({"loading.n_frames": 0, "loading.deliver": "full",
                                         **changes}))
+    if cpu is not None:
+        cpu.append(time.process_time() - started_cpu)
     return result, time.perf_counter() - started
 
 
@@ -172,13 +177,15 @@ def speed(names: list[str], repeats: int) -> dict:
     for name in names:
         spec = preset(name)
         times = {"explicit": [], "rate": []}
+        cpu = {"explicit": [], "rate": []}
         steps = {}
         for _ in range(repeats):
             for method in times:            # interleaved: the same load on both
-                result, seconds = _run(spec, {"solver.method": method})
+                result, seconds = _run(spec, {"solver.method": method}, cpu[method])
                 times[method].append(seconds)
                 steps[method] = result.summary["steps"]
         median = {method: statistics.median(values) for method, values in times.items()}
+        median_cpu = {method: statistics.median(values) for method, values in cpu.items()}
         step_ratio = steps["explicit"] / steps["rate"]
         speed_up = median["explicit"] / median["rate"]
         out[name] = {"explicit_s": median["explicit"], "rate_s": median["rate"],
@@ -188,6 +195,10 @@ def speed(names: list[str], repeats: int) -> dict:
                      # ratio is the step ratio over a rate step's cost in explicit steps
                      "step_ratio": step_ratio, "rate_step_cost": step_ratio / speed_up,
                      "explicit_s_each": times["explicit"], "rate_s_each": times["rate"],
+                     # CPU seconds (both threads) move less with other jobs' load than
+                     # wall seconds do
+                     "cpu_speed_up": median_cpu["explicit"] / median_cpu["rate"],
+                     "explicit_cpu_s_each": cpu["explicit"], "rate_cpu_s_each": cpu["rate"],
                      "repeats": repeats}
         print(json.dumps({name: out[name]}), flush=True)
     return out
