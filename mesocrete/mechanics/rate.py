@@ -344,15 +344,7 @@ class RateMethod:
                 self.follows_elastic = self._elastic()
             start = self.applied_speed      # 0 at the start: from rest
             pieces, remaining = self._pieces(start, target, piece, remaining)
-            # while the bodies follow the elastic field, a call per piece (the velocities
-            # change between them); then one call for the chunk, each step's control
-            # given (at tolerance 0 the state does not depend on where a call ends)
-            calls = (pieces if self.follows_elastic or len(pieces) == 1
-                     else [(pieces[-1][0], sum(steps for _, steps in pieces),
-                            np.repeat([speed for speed, _ in pieces],
-                                      [steps for _, steps in pieces]))])
-            for call in calls:
-                speed, steps = call[0], call[1]
+            for speed, steps, schedule in self._calls(pieces):
                 if self.follows_elastic:
                     self._follow_speed(speed)
                 steps, status, ratio = relax(
@@ -360,8 +352,7 @@ class RateMethod:
                     plate_step=speed, tolerance=0.0, reaction_floor=reaction_floor,
                     check_every=self.solver.check_every, damping=self.damping,
                     cmod_gain=self.cmod_gain, cmod_target=self.cmod_target,
-                    move_max=move_max, large=self.large,
-                    plate_steps=call[2] if len(call) > 2 else None)
+                    move_max=move_max, large=self.large, plate_steps=schedule)
                 self.total_steps += steps
                 steps_done += steps
                 self.applied_speed = speed
@@ -370,6 +361,18 @@ class RateMethod:
             self._adapt(reaction_floor)
         return IncrementOutcome(converged=True, advanced=True, iterations=steps_done,
                                 evaluations=steps_done, residual_ratio=ratio)
+
+    def _calls(self, pieces: list[tuple[float, int]]
+               ) -> list[tuple[float, int, np.ndarray | None]]:
+        """(speed, steps, each step's control or None) of the kernel calls for a chunk's
+        pieces: one per piece while the bodies follow the elastic field (their velocities
+        change between pieces), else one for the chunk, each step's control given (at
+        tolerance 0 the state does not depend on where a call ends: the same run in
+        fewer calls)."""
+        if self.follows_elastic or len(pieces) == 1:
+            return [(speed, steps, None) for speed, steps in pieces]
+        speeds, counts = zip(*pieces)
+        return [(speeds[-1], sum(counts), np.repeat(speeds, counts))]
 
     def _elastic(self) -> bool:
         """No spring has cracked, slid to failure or yielded in compression yet (a plate
