@@ -21,10 +21,11 @@ takes no part in the drive's load (its participation is 0.000 on C2, C3 and C5, 
 0.81 for the mode T measures) and is 1.8 (C2, C3) to 4.2 (C5, H/D = 8) times slower.
 
 While nothing has cracked or yielded, every change of the plates' speed changes each
-body's velocity by that of the elastic network's static field (`unit_control_field`):
-a constant-speed motion along that field is balanced at every step, so the start from
-rest excites no transient (the first curve points' reaction imbalance falls from 3–7 %
-to below 2 %, C2, C3).
+body's velocity, and its one-step lead on the plates, by that of the elastic network's
+static field (`unit_control_field`): a constant-speed motion along that field is balanced
+at every step, so the start from rest excites no transient (an elastic run is the static
+solution to 1e-10; from rest the first curve points' reaction imbalance was 3–7 % on C2
+and C3).
 
 Every quarter period the speed is set again (and changed smoothly over the next quarter):
 it falls with the share of the plates' work the springs dissipate before the peak (the
@@ -281,6 +282,9 @@ class RateMethod:
         factored = _free_stiffness(network, stiffness)
         self.mode = loading_mode(network, self.timestep, stiffness, factored)
         self.unit_field = _on_grid(unit_control_field(network, stiffness, factored))
+        # the free bodies' share of it and their masses, for _follow_speed
+        self.free_field = self.unit_field[network.free]
+        self.free_mass = self.timestep.mass[network.free]
         if speed_reference is None or speed_reference is network:
             self.first_cracking = first_cracking_control(network, stiffness, factored,
                                                          self.unit_field)
@@ -390,12 +394,11 @@ class RateMethod:
         (second order in a step's move) is in the springs' work."""
         if speed == self.applied_speed:
             return
-        state, free = self.state, self.network.free
-        mass = self.timestep.mass[free]
+        state, free, mass = self.state, self.network.free, self.free_mass
         before = 0.5 * float(np.sum(mass * state.velocity[free] ** 2))
         # the steady motion of the central differences: the bodies a step's move ahead
         # of the plates (the step moves the plates first, then balances the bodies)
-        change = (speed - self.applied_speed) * self.unit_field[free]
+        change = (speed - self.applied_speed) * self.free_field
         state.velocity[free] += change / self.timestep.dt
         state.displacement[free] += change
         after = 0.5 * float(np.sum(mass * state.velocity[free] ** 2))

@@ -25,8 +25,9 @@ then start with this process's imports at once (`mesocrete study convergence` wa
 kernels up first, which starts the layer). Otherwise they are spawned: GNU OpenMP
 does not survive a fork (threading_layers), and forking a process with other threads
 can copy a lock one of them holds. Before a fork this process imports the solver and
-sets up numba's compiler registries once, so that forked workers start with them; each worker then loads the
-kernels themselves from numba's cache on its first run, as this process does. Like any
+sets up numba's compiler registries once, so that forked workers start with them; each
+worker then loads the kernels themselves from numba's cache on its first run, as this
+process does. Like any
 multiprocessing code, a script that calls a study must guard its top level with
 `if __name__ == "__main__":`, since a spawned worker imports the script that started it.
 
