@@ -35,8 +35,10 @@ RESULTS  := build/test-results
 FAST     := not slow and not browser and not postgresql and not timing
 
 ## Compiles (or loads) every numba kernel once into the cache, before the test processes
-## and the workers they start load it (a clean clone compiles for a minute or two).
-WARM_UP  := $(BIN)/python -c "from mesocrete.simulation import warm_up; print(f'numba kernels ready in {warm_up():.0f} s')"
+## and the workers they start load it (a clean clone compiles for about a minute, in
+## WARM_UP_PROCESSES processes side by side: numba compiles on one core).
+WARM_UP_PROCESSES ?= 2
+WARM_UP  := $(BIN)/python -c "from mesocrete.simulation import warm_up; print(f'numba kernels ready in {warm_up($(WARM_UP_PROCESSES)):.0f} s')"
 
 ## The whole test suite; first starts Redis and PostgreSQL and installs Chromium where
 ## missing (each script fails saying what is missing: no test is skipped). The tests

@@ -168,20 +168,41 @@ _WARM_UP_SPEC = {
 }
 
 
-def warm_up() -> float:
+#: The runs that compile every kernel: one per solution method with its own kernels (the
+#: rate method runs the explicit one's), then the explicit kernels' other specialisations
+#: (kernels.RELAX: the coupled law, large kinematics). Longest compile first (measured: the
+#: implicit 28 s, large and coupled 23 s, explicit 15 s, coupled 21 s, large 14 s), so that
+#: warm_up(processes=2) shares them out evenly.
+_WARM_UP_RUNS = (
+    {"solver.method": "implicit"},
+    {"solver.method": "explicit", "materials.model": "coupled", "solver.kinematics": "large"},
+    {"solver.method": "explicit"},
+    {"solver.method": "explicit", "materials.model": "coupled"},
+    {"solver.method": "explicit", "solver.kinematics": "large"},
+)
+
+
+def _warm_up_run(changes: dict) -> None:
+    simulate(SpecimenSpec.model_validate(_WARM_UP_SPEC).with_values(changes))
+
+
+def warm_up(processes: int = 1) -> float:
     """Compile (or load from the numba cache) every kernel; returns the seconds it took.
 
     Call once per process (a worker at start-up) so that no job pays for compilation.
+    processes > 1: the kernels are first compiled into the cache by that many processes
+    side by side (numba compiles on one core), then loaded here; only worth it while the
+    cache is cold (`make test` on a fresh clone).
     """
     started = time.perf_counter()
-    spec = SpecimenSpec.model_validate(_WARM_UP_SPEC)
-    for method in ("explicit", "implicit"):   # each method has kernels of its own
-        simulate(spec.with_values({"solver.method": method}))
-    from .mechanics.kernels import RELAX
+    if processes > 1:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
 
-    for large, coupled in RELAX:   # the explicit kernels' other specialisations
-        if large or coupled:
-            simulate(spec.with_values({"solver.method": "explicit",
-                                       "materials.model": "coupled" if coupled else "paper",
-                                       "solver.kinematics": "large" if large else "small"}))
+        # spawn: a fresh interpreter per process, whatever numba state this one has
+        with ProcessPoolExecutor(processes, mp_context=multiprocessing.get_context("spawn")) \
+                as pool:
+            list(pool.map(_warm_up_run, _WARM_UP_RUNS))
+    for changes in _WARM_UP_RUNS:
+        _warm_up_run(changes)
     return time.perf_counter() - started
