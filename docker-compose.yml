@@ -45,7 +45,7 @@ services:
     build: .
     restart: unless-stopped
     # Migrations first, then the API (same commands as scripts/run.sh).
-    command: ["sh", "-c", "python -m backend.migrate && exec uvicorn backend.main:app --host 0.0.0.0 --port 8000 --workers 2"]
+    command: ["sh", "-c", "python -m backend.migrate && exec uvicorn backend.main:app --timeout-keep-alive 75 --host 0.0.0.0 --port 8000 --workers 2"]
     environment: *app-environment
     ports:
       - "8000:8000"

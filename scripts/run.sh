@@ -10,7 +10,10 @@
 # (default: CPU count / WORKERS), plus every Settings field of backend/core/config.py.
 # docker-compose.yml runs the same three commands (tests/service/test_compose.py checks it):
 MIGRATE_CMD="python -m backend.migrate"
-API_CMD="uvicorn backend.main:app"
+# uvicorn keeps an idle connection 75 s (its default, 5 s, is httpx's and requests' own
+# keep-alive expiry: a client reusing a connection as the server closes it gets "Server
+# disconnected without sending a response").
+API_CMD="uvicorn backend.main:app --timeout-keep-alive 75"
 WORKER_CMD="python -m worker"
 
 set -euo pipefail

@@ -104,8 +104,8 @@ def running_service(tmp: Path, redis_url: str, n_workers: int = N_WORKERS,
         processes.append((subprocess.Popen([sys.executable, *args], cwd=ROOT, env=env,
                                            stdout=log, stderr=subprocess.STDOUT), log))
 
-    start("api", "-m", "uvicorn", "backend.main:app", "--host", "127.0.0.1", "--port", str(port),
-          "--log-level", "warning")
+    start("api", "-m", "uvicorn", "backend.main:app", "--timeout-keep-alive", "75", "--host",
+          "127.0.0.1", "--port", str(port), "--log-level", "warning")   # as scripts/run.sh
     for i in range(n_workers):
         start(f"worker-{i}", "-m", "worker", "--name", f"browser-test-{os.getpid()}-{tmp.name}-{i}")
     service = LiveService(f"http://127.0.0.1:{port}", tmp)

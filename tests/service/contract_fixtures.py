@@ -27,8 +27,8 @@ def api_server(*, database_url: str, redis_url: str, queue_name: str, log_path: 
                    "PYTHONUNBUFFERED": "1", **env}
     with open(log_path, "a") as log:
         process = subprocess.Popen(
-            [sys.executable, "-m", "uvicorn", "backend.main:app", "--host", "127.0.0.1",
-             "--port", str(port),
+            [sys.executable, "-m", "uvicorn", "backend.main:app", "--timeout-keep-alive", "75",
+             "--host", "127.0.0.1", "--port", str(port),
              *(["--log-level", "info"] if access_log else ["--log-level", "warning",
                                                           "--no-access-log"])],
             cwd=ROOT, env=environment, stdout=log, stderr=subprocess.STDOUT)

@@ -11,6 +11,7 @@ import signal
 import subprocess
 import time
 import uuid
+from http.client import HTTPConnection
 from pathlib import Path
 
 import httpx
@@ -80,6 +81,28 @@ def _alive(pid: int) -> bool:
     return state != "Z"
 
 
+#: httpx's (and requests') default keep-alive expiry of an idle connection, seconds.
+CLIENT_KEEP_ALIVE_S = 5.0
+
+
+def _an_idle_connection_is_kept_past_a_clients_expiry(port: int) -> None:
+    """A client reuses an idle connection for up to its keep-alive expiry; a server that
+    closes it at the same moment (uvicorn's default is 5 s too) makes the next request
+    fail with "Server disconnected without sending a response". The API keeps it longer:
+    a second request on the same socket after the clients' expiry is answered
+    (http.client does not reconnect a socket the server closed, it raises)."""
+    connection = HTTPConnection("127.0.0.1", port, timeout=10)
+    try:
+        for pause in (0.0, CLIENT_KEEP_ALIVE_S + 1.0):
+            time.sleep(pause)
+            connection.request("GET", "/api/health")
+            response = connection.getresponse()
+            response.read()
+            assert response.status == 200
+    finally:
+        connection.close()
+
+
 def test_make_run_serves_runs_a_specimen_and_stops_on_ctrl_c(tmp_path, redis_url):
     from redis import Redis
 
@@ -114,6 +137,7 @@ def test_make_run_serves_runs_a_specimen_and_stops_on_ctrl_c(tmp_path, redis_url
             started = _children(script.pid)
             assert len(started) >= 2, started  # uvicorn and the worker (and their children)
             assert http.get("/").status_code == 200  # the UI
+            _an_idle_connection_is_kept_past_a_clients_expiry(port)
             answer = http.post("/api/simulations", json={"spec": TINY, "name": "make run"})
             assert answer.status_code == 202, answer.text
             url = answer.json()["url"]
