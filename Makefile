@@ -5,8 +5,10 @@ BIN    := $(VENV)/bin
 WORKERS ?= 1
 ## Test processes (pytest-xdist). Each test module is a group run in one process (the
 ## browser tests one group), the longest measured first (tests/conftest.py,
-## tests/groups.py); each process has its own Redis and PostgreSQL databases.
-TEST_PROCESSES ?= 2
+## tests/groups.py); each process has its own Redis and PostgreSQL databases. Three on two
+## cores: many tests wait (on servers, workers, timeouts, the browser), and a third
+## process fills those waits (the tests' 7 min 17 s became 5 min 50 s, quiet machine).
+TEST_PROCESSES ?= 3
 STAMP  := $(VENV)/.installed
 ## One numba cache for the tests, the workers they start and `make run` (scripts/run.sh
 ## uses the same default), so the kernels `make test` compiles first are the ones loaded.
