@@ -10,8 +10,9 @@ the machine's load changes hit every variant alike; figures are medians of the r
 ratios against the first tree in the same run.
 
 Cases: `paper` (the preset, small kinematics), `coupled` (materials.model 'coupled'),
-`large` (solver.kinematics 'large'); a tree that lacks a case's option (0.2.0 has neither)
-is left out of that case.
+`fracture` (materials.model 'fracture', the default law: the coupled law's kernel with its
+own constants), `large` (solver.kinematics 'large'); a tree that lacks a case's option
+(0.2.0 has none of them) is left out of that case.
 
     .venv/bin/python -m bench.bench_kernels --tree 0.2.0=/tmp/mesocrete-0.2.0 \\
         --tree main=/tmp/mesocrete-main --tree branch=. [--threads 1,2] [--rounds 7]
@@ -35,7 +36,7 @@ from bench.table import Row, text
 
 #: Spring updates per timed call: about half a second at 40 M/s.
 UPDATES_PER_CALL = 2.0e7
-CASES = ("paper", "coupled", "large")
+CASES = ("paper", "coupled", "fracture", "large")
 
 # Runs inside each tree: only APIs every tree since 0.2.0 has (relax moved from
 # mechanics.solver to mechanics.explicit, SolverState to mechanics.state).
@@ -63,6 +64,7 @@ except ImportError:
     pass   # 0.2.0 chose its layers at import
 
 values = {"coupled": {"materials.model": "coupled"},
+          "fracture": {"materials.model": "fracture"},
           "large": {"solver.kinematics": "large"}}.get(case, {})
 spec = preset("C2")
 if values:
@@ -149,7 +151,8 @@ class Worker:
 
 def _has_case(tree: Path, case: str) -> bool:
     spec = (tree / "mesocrete" / "spec.py").read_text()
-    return case == "paper" or {"coupled": '"coupled"', "large": '"large"'}[case] in spec
+    return case == "paper" or {"coupled": '"coupled"', "fracture": '"fracture"',
+                                "large": '"large"'}[case] in spec
 
 
 def measure(trees: list[tuple[str, Path]], cases, threads, rounds: int,

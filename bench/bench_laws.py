@@ -5,7 +5,9 @@ C3 (25 × 50 mm) and C2 (50 × 100 mm) loaded to the peak with each materials.mo
 the method 'auto' picks (compression: the rate method) and by the explicit method; the
 figure is the solver's spring updates per second (summary spring_updates_per_s: passes
 over all springs × springs / solve time), the median of repeated runs in one process
-after a warm-up run of each law (compilation kept out). Ratio: coupled / paper on the
+after a warm-up run of each law (compilation kept out), the laws taken in turn in every
+round (paper, coupled, fracture, paper, ...) so that the machine's load changes hit them
+alike (runs of half a second on a shared machine vary by up to 2×). Ratio: coupled / paper on the
 same specimen and method, of the updates per second and (in the note) of the solve
 time. The runs differ in more than the law (the coupled one needs other steps to its
 own peak), so steps per run are listed too. The rate method calls the relaxation every
@@ -31,23 +33,31 @@ MODELS = ("paper", "coupled", "fracture")
 METHODS = ("auto", "explicit")
 
 
-def _runs(name: str, model: str, method: str, repeats: int,
-          deliver: str = "peak") -> tuple[float, float, int]:
+def _runs(name: str, method: str, repeats: int,
+          deliver: str = "peak") -> dict[str, tuple[float, float, int]]:
+    """model -> (median spring updates per second, median solve time, steps), the models
+    run in turn in each of the repeats."""
     from mesocrete.presets import preset
     from mesocrete.simulation import simulate
 
-    spec = preset(name).with_values({"materials.model": model, "loading.deliver": deliver,
-                                     "solver.method": method})
-    rates, walls, steps = [], [], 0
+    specs = {model: preset(name).with_values({"materials.model": model,
+                                              "loading.deliver": deliver,
+                                              "solver.method": method})
+             for model in MODELS}
+    rates = {model: [] for model in MODELS}
+    walls = {model: [] for model in MODELS}
+    steps = {}
     for _ in range(repeats):
-        summary = simulate(spec).summary
-        rates.append(summary["spring_updates_per_s"])
-        walls.append(summary["solve_time_s"])
-        steps = summary["steps"]
-    return statistics.median(rates), statistics.median(walls), steps
+        for model, spec in specs.items():
+            summary = simulate(spec).summary
+            rates[model].append(summary["spring_updates_per_s"])
+            walls[model].append(summary["solve_time_s"])
+            steps[model] = summary["steps"]
+    return {model: (statistics.median(rates[model]), statistics.median(walls[model]),
+                    steps[model]) for model in MODELS}
 
 
-def rows(quick: bool, repeats: int = 3) -> list[Row]:
+def rows(quick: bool, repeats: int = 5) -> list[Row]:
     from mesocrete.simulation import simulate, warm_up
 
     warm_up()
@@ -56,20 +66,20 @@ def rows(quick: bool, repeats: int = 3) -> list[Row]:
     out = []
     for name in (("C3",) if quick else ("C3", "C2")):
         for method in METHODS:
-            baseline = None
+            runs = _runs(name, method, repeats)
+            baseline = runs["paper"][:2]
             for model in MODELS:
-                rate, wall, steps = _runs(name, model, method, repeats)
-                baseline = baseline or (rate, wall)
+                rate, wall, steps = runs[model]
                 out.append(Row(
                     "laws", f"{name} to the peak, {method} method, {model} law", rate / 1e6,
                     "M/s", rate / baseline[0],
                     f"spring updates per second, median of {repeats}; solve {wall:.2f} s "
                     f"({wall / baseline[1]:.2f}× the paper law's), {steps} steps; ratio vs "
                     "the paper law"))
-    baseline = None
+    runs = _runs("C3", "auto", repeats, deliver="full")
+    baseline = runs["paper"][1]
     for model in MODELS:
-        rate, wall, steps = _runs("C3", model, "auto", repeats, deliver="full")
-        baseline = baseline or wall
+        rate, wall, steps = runs[model]
         out.append(Row("laws", f"C3 full curve, auto method, {model} law", wall, "s",
                        wall / baseline,
                        f"solve time, median of {repeats}; {steps} steps, {rate / 1e6:.1f} M "

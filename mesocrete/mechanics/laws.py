@@ -182,7 +182,9 @@ def mohr_coulomb_shear(delta_s, ks, normal_force, cohesion, tan_friction, tan_re
 #     (Fs = 0), symmetric in Fs.
 #   * Loading: ρ = |F_e| / |the surface's point on the ray of F_e|, F_e = (kn·δn_e, ks·δs)
 #     the undamaged force (δn_e = δn − δp); κ = the largest ρ reached (stored as the
-#     equivalent opening κ·F_t/kn in `opening`, mm: in pure tension, the opening itself).
+#     equivalent opening κ·F_t/kn in `opening`, mm: in pure tension, the opening itself),
+#     tracked from the surface on: below it (κ ≤ 1) κ changes nothing, so a force inside
+#     the surface leaves `opening` as it was, without computing ρ.
 #   * Damage: linear softening in κ, 1 − D = s(κ)/κ with s = (κ_f − κ)/(κ_f − 1), κ_f =
 #     w_max·kn/F_t: in pure tension exactly the paper's law (F_t to zero at w_max, secant
 #     unloading). The same softening in every direction ties the energies of the modes:
@@ -200,13 +202,13 @@ def mohr_coulomb_shear(delta_s, ks, normal_force, cohesion, tan_friction, tan_re
 
 #: The coupled law's constants of one spring that follow from its others, per edge
 #: (kernel_state.Springs.coupled, computed once by coupled_constants when the Springs are
-#: made), so that no step recomputes them: F_t/kn, κ_f; the ellipse's half axis along Fn,
-#: its centre, its half axis along Fs, the first squared, (centre/half)² − 1; and three
-#: rounded ones that only coupled_loading's screening reads: (F_t/kn)²/half²,
-#: (F_t/kn)²/axis_s², 2·centre·(F_t/kn)/half².
-COUPLED_CONSTANTS = ("peak_opening", "kappa_failure", "half", "centre", "axis_s",
-                     "half_squared", "constant", "screen_normal", "screen_shear",
-                     "screen_linear")
+#: made), so that no step recomputes them: F_t/kn, κ_f; the ellipse's reciprocal half
+#: axes along Fn and Fs, its centre over the first half axis squared, (centre/half)² − 1
+#: (half: the half axis along Fn); and three rounded ones that only coupled_loading's
+#: screening reads: (F_t/kn)²/half², (F_t/kn)²/axis_s², 2·centre·(F_t/kn)/half².
+COUPLED_CONSTANTS = ("peak_opening", "kappa_failure", "inverse_half", "inverse_axis_s",
+                     "centre_over_half_squared", "constant", "screen_normal",
+                     "screen_shear", "screen_linear")
 N_COUPLED_CONSTANTS = len(COUPLED_CONSTANTS)
 
 #: coupled_loading's screening margins (relative): far above the rounding of the
@@ -228,22 +230,31 @@ def coupled_constants(kn, tensile_force, yield_deformation, shear_strength, crac
     axis_s = shear_strength * half / math.sqrt(tensile_force * compressive_force)
     half_squared = half * half
     peak_squared = peak_opening * peak_opening
-    return (peak_opening, crack_width_max / peak_opening, half, centre, axis_s, half_squared,
-            (centre / half) ** 2 - 1.0, peak_squared / half_squared,
+    return (peak_opening, crack_width_max / peak_opening, 1.0 / half, 1.0 / axis_s,
+            centre / half_squared, (centre / half) ** 2 - 1.0, peak_squared / half_squared,
             peak_squared / (axis_s * axis_s), 2.0 * centre * peak_opening / half_squared)
 
 
 @njit(cache=True, inline="always")
-def ellipse_ratio(fn, fs, half, centre, axis_s, half_squared, constant):
+def ellipse_ratio(fn, fs, inverse_half, inverse_axis_s, centre_over_half_squared, constant):
     """ρ ≥ 0: the force (fn, fs) as a fraction of the point where its ray from the
     origin meets the ellipse (1 on the surface), given its coupled_constants: 1/t for the
-    positive root t of quadratic·t² − 2·linear·t + constant = 0 on the ray t·(fn, fs)."""
-    quadratic = (fn / half) ** 2 + (fs / axis_s) ** 2
+    positive root t of quadratic·t² − 2·linear·t + constant = 0 on the ray t·(fn, fs),
+    written as quadratic/(linear + √(linear² − quadratic·constant)) for one division
+    (constant < 0: the root exceeds |linear|, so the denominator is positive)."""
+    quadratic = (fn * inverse_half) ** 2 + (fs * inverse_axis_s) ** 2
     if quadratic == 0.0:
         return 0.0
-    linear = fn * centre / half_squared
-    scale = (linear + math.sqrt(linear * linear - quadratic * constant)) / quadratic
-    return 1.0 / scale
+    linear = fn * centre_over_half_squared
+    return quadratic / (linear + math.sqrt(linear * linear - quadratic * constant))
+
+
+@njit(cache=True, inline="always")
+def inside_surface(fn, fs, constants):
+    """Whether the force (fn, fs) lies inside the ellipse or on it (ρ ≤ 1), without ρ's
+    root and division: the ray's quadratic (ellipse_ratio) at t = 1 is not positive."""
+    quadratic = (fn * constants[2]) ** 2 + (fs * constants[3]) ** 2
+    return quadratic - 2.0 * fn * constants[4] + constants[5] <= 0.0
 
 
 @njit(cache=True, inline="always")
@@ -258,14 +269,15 @@ def coupled_loading(fn, fs, opening, constants):
       * else ρ, and ρ·peak_opening clearly above the opening: κ is ρ and κ_before is not
         computed (a spring loaded further, most springs under a steady loading);
       * else both, and their max, as the expression reads."""
-    peak_opening, _, half, centre, axis_s, half_squared, constant, screen_normal, \
-        screen_shear, screen_linear = constants
+    peak_opening, _, inverse_half, inverse_axis_s, centre_over_half_squared, constant, \
+        screen_normal, screen_shear, screen_linear = constants
     quadratic = fn * fn * screen_normal + fs * fs * screen_shear
     linear = fn * opening * screen_linear
     closing = constant * (opening * opening)    # constant < 0
     if quadratic - linear + closing < -INSIDE_MARGIN * (quadratic + abs(linear) - closing):
         return opening / peak_opening
-    ratio = ellipse_ratio(fn, fs, half, centre, axis_s, half_squared, constant)
+    ratio = ellipse_ratio(fn, fs, inverse_half, inverse_axis_s, centre_over_half_squared,
+                          constant)
     if ratio * peak_opening > opening * (1.0 + ABOVE_MARGIN):
         return ratio
     return max(opening / peak_opening, ratio)
@@ -372,14 +384,19 @@ def coupled_law(dn, ds, kn, ks, yield_deformation, tan_friction, softening, cons
     peak_opening, kappa_failure = constants[0], constants[1]
     elastic, plastic_n, d_compression = coupled_compression(dn, kn, yield_deformation,
                                                             softening, plastic_n)
-    kappa = coupled_loading(kn * elastic, ks * ds, opening, constants)
+    # A force inside the surface of a spring never beyond it: κ ≤ 1, not tracked (most
+    # springs, most of a run: no root, no division)
+    kappa, opening_after = 1.0, opening
+    if opening > peak_opening or not inside_surface(kn * elastic, ks * ds, constants):
+        kappa = coupled_loading(kn * elastic, ks * ds, opening, constants)
+        opening_after = kappa * peak_opening
     if kappa <= 1.0:
         # Inside the surface and never beyond it (most springs, most of a run): no damage,
         # so the general expressions below reduce to these, to the last bit; the slider
         # still follows its slip, which counts once the spring is damaged.
         fn = kn * elastic
         _, plastic_after, _ = friction_shear(ds, ks, fn, tan_friction, plastic_s)
-        return fn, ks * ds, kappa * peak_opening, plastic_n, plastic_after, \
+        return fn, ks * ds, opening_after, plastic_n, plastic_after, \
             slip_total + abs(plastic_after - plastic_s), failed, 0.0, 0.0, 0.0, \
             d_compression, 0.0
     kappa_before = opening / peak_opening
@@ -498,7 +515,7 @@ def spring_law(dn, ds, springs, e, history, coupled=True):
         return coupled_law(dn, ds, kn, ks, springs.yield_deformation[e],
                            springs.tan_friction[e], springs.compressive_softening[e],
                            (c[e, 0], c[e, 1], c[e, 2], c[e, 3], c[e, 4], c[e, 5], c[e, 6],
-                            c[e, 7], c[e, 8], c[e, 9]),
+                            c[e, 7], c[e, 8]),
                            opening, plastic_n, plastic_s, slip_total, failed)
     if kind == LAW_CONTACT_FRICTION:
         fn = contact_normal(dn, kn)

@@ -1,9 +1,10 @@
 """The coupled law's shortcuts (laws.coupled_loading's screening, the per-edge constants of
 kernel_state.Springs.coupled, s(κ) once per κ, the slider without a division) give the
 law as its expressions read, to the last bit: `_as_written` below is the coupled law
-before them (mesocrete 0.8.0), and both are driven along the same random paths of one
-spring, compared bit for bit at every step; then a coupled specimen on one thread and
-on two."""
+before them (mesocrete 0.8.0, with 0.12.0's ellipse ratio ρ in its one-division form and
+κ not tracked below the surface), and both are driven along the same random paths of one
+spring, compared bit for bit at every step; then a coupled specimen on one thread and on
+two."""
 
 from __future__ import annotations
 
@@ -32,13 +33,12 @@ def _ellipse_ratio(fn, fs, tensile_force, shear_force, compressive_force):
     half = 0.5 * (tensile_force + compressive_force)
     centre = 0.5 * (tensile_force - compressive_force)
     axis_s = shear_force * half / math.sqrt(tensile_force * compressive_force)
-    quadratic = (fn / half) ** 2 + (fs / axis_s) ** 2
+    quadratic = (fn * (1.0 / half)) ** 2 + (fs * (1.0 / axis_s)) ** 2
     if quadratic == 0.0:
         return 0.0
-    linear = fn * centre / (half * half)
+    linear = fn * (centre / (half * half))
     constant = (centre / half) ** 2 - 1.0
-    scale = (linear + math.sqrt(linear * linear - quadratic * constant)) / quadratic
-    return 1.0 / scale
+    return quadratic / (linear + math.sqrt(linear * linear - quadratic * constant))
 
 
 @njit(cache=True)
@@ -92,10 +92,10 @@ def _as_written(dn, ds, kn, ks, tensile_force, yield_deformation, shear_strength
     ratio = _ellipse_ratio(kn * elastic, ks * ds, tensile_force, shear_strength,
                            kn * yield_deformation)
     kappa = max(kappa_before, ratio)
-    if kappa <= 1.0:
+    if kappa <= 1.0:    # below the surface κ is not tracked (0.12.0): the history stays
         fn = kn * elastic
         _, plastic_after = _friction(ds, ks, fn, tan_friction, plastic_s)
-        return fn, ks * ds, kappa * peak_opening, plastic_n, plastic_after, \
+        return fn, ks * ds, opening, plastic_n, plastic_after, \
             slip_total + abs(plastic_after - plastic_s), failed, 0.0, 0.0, 0.0, \
             d_compression, 0.0
     kappa_failure = crack_width_max / peak_opening

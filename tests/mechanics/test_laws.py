@@ -24,6 +24,7 @@ from mesocrete.mechanics.laws import (
     coupled_loading,
     ellipse_ratio,
     friction_shear,
+    inside_surface,
     mohr_coulomb_shear,
     softening_normal,
     spring_law,
@@ -414,7 +415,7 @@ def test_coupled_cap_unset_is_perfectly_plastic():
 
 def _kappa_as_written(fn, fs, opening, constants):
     """κ = max(opening/peak_opening, ρ) by the expressions coupled_loading screens."""
-    return max(opening / constants[0], ellipse_ratio(fn, fs, *constants[2:7]))
+    return max(opening / constants[0], ellipse_ratio(fn, fs, *constants[2:6]))
 
 
 @pytest.mark.parametrize("apex", [13.0, 3.0, 300.0])   # F_c / F_t
@@ -431,7 +432,7 @@ def test_coupled_loading_is_max_of_kappa_before_and_the_ratio_to_the_last_bit(ap
     fn[:5], fs[:5] = 0.0, [0.0, 1.0, -1.0, 1e-300, 0.0]   # zero force, pure shear
     checked = screened = 0
     for k in range(len(fn)):
-        ratio = ellipse_ratio(fn[k], fs[k], *constants[2:7])
+        ratio = ellipse_ratio(fn[k], fs[k], *constants[2:6])
         exact = ratio * constants[0]
         for opening in (0.0, exact, np.nextafter(exact, 0.0), np.nextafter(exact, 1.0),
                         exact * (1 - 1e-13), exact * (1 + 1e-13), exact * (1 - 1e-9),
@@ -446,13 +447,52 @@ def test_coupled_loading_is_max_of_kappa_before_and_the_ratio_to_the_last_bit(ap
     assert screened > checked / 10   # the first screen is taken, not only the exact path
 
 
+@pytest.mark.parametrize("apex", [13.0, 3.0, 300.0])   # F_c / F_t
+def test_inside_surface_is_the_ratio_at_most_one(apex):
+    """The root-free test of a force against the ellipse agrees with ρ ≤ 1 wherever ρ is
+    not 1 to rounding: on random forces in every direction, half of them within 1e-6 of
+    the surface."""
+    constants = coupled_constants(KN, FT, apex * FT / KN, COHESION, W_MAX)
+    generator = np.random.default_rng(11)
+    angle = generator.uniform(0.0, 2.0 * np.pi, 20000)
+    fn, fs = np.cos(angle), np.sin(angle)
+    near = np.arange(len(fn)) < 10000
+    for k in range(len(fn)):   # the first half scaled onto the surface, then moved off it
+        on_surface = 1.0 / ellipse_ratio(fn[k], fs[k], *constants[2:6])
+        scale = on_surface * (1.0 + generator.uniform(-1e-6, 1e-6)) if near[k] else \
+            FT * generator.uniform(0.0, 3.0) ** 2
+        fn[k], fs[k] = fn[k] * scale, fs[k] * scale
+    inside = compared = 0
+    for k in range(len(fn)):
+        ratio = ellipse_ratio(fn[k], fs[k], *constants[2:6])
+        if abs(ratio - 1.0) < 1e-12:
+            continue
+        assert inside_surface(fn[k], fs[k], constants) == (ratio <= 1.0), (fn[k], fs[k])
+        inside += ratio <= 1.0
+        compared += 1
+    assert compared > 0.99 * len(fn) and 0.2 * compared < inside < 0.8 * compared
+
+
+def test_a_coupled_spring_inside_its_surface_keeps_its_history():
+    """Below the surface κ changes nothing (no damage until κ > 1), so the law leaves the
+    stored opening as it was instead of recording the largest ρ < 1; past the surface it
+    records κ·F_t/kn."""
+    spring = MortarSpring(LAW_COUPLED)
+    spring.to(0.5 * PEAK, 0.0)
+    assert spring.history[0] == 0.0 and spring.fn == pytest.approx(0.5 * FT)
+    spring.to(1.5 * PEAK, 0.0)
+    assert spring.history[0] == pytest.approx(1.5 * PEAK, rel=1e-12)
+    assert spring.history[4] & FAILED_TENSION
+
+
 def test_the_coupled_constants_are_the_ellipse_and_the_softening():
     f_c = KN * YIELD
-    peak_opening, kappa_failure, half, centre, axis_s, *_ = coupled_constants(
-        KN, FT, YIELD, COHESION, W_MAX)
+    constants = coupled_constants(KN, FT, YIELD, COHESION, W_MAX)
+    peak_opening, kappa_failure, inverse_half, _, centre_over_half_squared, *_ = constants
+    half, centre = 0.5 * (FT + f_c), 0.5 * (FT - f_c)
     assert (peak_opening, kappa_failure) == pytest.approx((FT / KN, W_MAX * KN / FT))
-    assert (half, centre) == pytest.approx((0.5 * (FT + f_c), 0.5 * (FT - f_c)))
+    assert (inverse_half, centre_over_half_squared) == pytest.approx(
+        (1.0 / half, centre / half ** 2))
     # on the surface: F_t, −F_c and (0, F_s)
     for fn, fs in ((FT, 0.0), (-f_c, 0.0), (0.0, COHESION)):
-        assert ellipse_ratio(fn, fs, half, centre, axis_s, *coupled_constants(
-            KN, FT, YIELD, COHESION, W_MAX)[5:7]) == pytest.approx(1.0, rel=1e-12)
+        assert ellipse_ratio(fn, fs, *constants[2:6]) == pytest.approx(1.0, rel=1e-12)
