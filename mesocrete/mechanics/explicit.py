@@ -74,12 +74,18 @@ def relax(network: Network, state: SolverState, timestep: TimeStep, *, max_steps
         move_max=float(move_max), cmod_target=cmod_target, large=bool(large),
         plate_steps=plate_steps)
     bodies = Bodies(network.free, timestep.mass, network.lever)
+    kernel = kernels.relax_of(large, network.has_coupled)
+    arguments = (control, network.loading, network.topology, network.springs, bodies,
+                 state.motion, state.history, state.response, state.energy)
     threads = numba.get_num_threads()
-    numba.set_num_threads(solver_threads(network, threads))
+    wanted = solver_threads(network, threads)
+    if wanted == threads:
+        # (a solve sets its threads once: the rate method calls this every few steps,
+        # and each change of numba's thread count costs tens of µs)
+        return kernel(*arguments)
+    numba.set_num_threads(wanted)
     try:
-        return kernels.relax_of(large, network.has_coupled)(
-            control, network.loading, network.topology, network.springs, bodies,
-            state.motion, state.history, state.response, state.energy)
+        return kernel(*arguments)
     finally:
         numba.set_num_threads(threads)
 

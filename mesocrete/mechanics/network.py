@@ -34,6 +34,7 @@ from ..spec import SpecimenSpec
 from . import kernels
 from .kernel_state import Loading, Springs, Topology
 from .laws import (
+    CRACKING_LAWS,
     LAW_CONTACT_BONDED,
     LAW_CONTACT_FRICTION,
     LAW_COUPLED,
@@ -162,6 +163,15 @@ class Network:
         return coupled_constants_of(self.law, self.kn, self.tensile_force,
                                     self.yield_deformation, self.shear_strength,
                                     self.crack_width_max)
+
+    @cached_property
+    def facet_points(self) -> tuple[np.ndarray, np.ndarray]:
+        """(kn, cracks) of each integration point of the facets (the first 2·n_facets
+        points): its normal stiffness and whether its law cracks (CRACKING_LAWS), derived
+        once: the solver reads them for every frame's crack widths."""
+        facets = slice(0, self.n_facets)
+        return (self.per_spring(self.kn[facets]),
+                np.isin(self.per_spring(self.law[facets]), CRACKING_LAWS))
 
     @cached_property
     def has_coupled(self) -> bool:

@@ -282,9 +282,13 @@ class RateMethod:
         factored = _free_stiffness(network, stiffness)
         self.mode = loading_mode(network, self.timestep, stiffness, factored)
         self.unit_field = _on_grid(unit_control_field(network, stiffness, factored))
-        # the free bodies' share of it and their masses, for _follow_speed
-        self.free_field = self.unit_field[network.free]
-        self.free_mass = self.timestep.mass[network.free]
+        # the free bodies' share of it and their masses, for _follow_speed; the free
+        # bodies as a slice where they come first (the cells, then the plates: views,
+        # not copies, at every change of speed)
+        n_free = int(np.count_nonzero(network.free))
+        self.free = slice(0, n_free) if network.free[:n_free].all() else network.free
+        self.free_field = self.unit_field[self.free]
+        self.free_mass = self.timestep.mass[self.free]
         if speed_reference is None or speed_reference is network:
             self.first_cracking = first_cracking_control(network, stiffness, factored,
                                                          self.unit_field)
@@ -394,7 +398,7 @@ class RateMethod:
         (second order in a step's move) is in the springs' work."""
         if speed == self.applied_speed:
             return
-        state, free, mass = self.state, self.network.free, self.free_mass
+        state, free, mass = self.state, self.free, self.free_mass
         before = 0.5 * float(np.sum(mass * state.velocity[free] ** 2))
         # the steady motion of the central differences: the bodies a step's move ahead
         # of the plates (the step moves the plates first, then balances the bodies)

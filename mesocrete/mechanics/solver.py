@@ -78,8 +78,7 @@ def _thread_limit(network: Network):
 def crack_width_per_facet(network: Network, state: SolverState) -> np.ndarray:
     """Inelastic opening (mm) of each facet: max over its two points of δ − F/kn."""
     n = 2 * network.n_facets
-    kn = network.per_spring(network.kn[: network.n_facets])
-    softening = np.isin(network.per_spring(network.law[: network.n_facets]), CRACKING_LAWS)
+    kn, softening = network.facet_points
     elastic = state.delta_n[:n] - state.plastic_n[:n]
     width = np.where(softening & (elastic > 0), elastic - state.force_n[:n] / kn, 0.0)
     return np.maximum(width, 0.0).reshape(-1, 2).max(axis=1).astype(np.float32)
