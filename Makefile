@@ -44,7 +44,9 @@ WARM_UP  := $(BIN)/python -c "from mesocrete.simulation import warm_up; print(f'
 
 ## The whole test suite; first starts Redis and PostgreSQL and installs Chromium where
 ## missing (each script fails saying what is missing: no test is skipped). The tests
-## marked `timing` (bounds on elapsed time) run after the rest, alone; both passes count.
+## marked `timing` (bounds on elapsed time) run after the rest, by themselves, spread
+## over three processes: all but the browser's draw wait on hung archives, so the draw
+## has a core to itself (33 s against 48–65 s one after another); both passes count.
 test: $(STAMP)
 	bash scripts/ensure-services.sh
 	bash scripts/ensure-chromium.sh
@@ -52,7 +54,7 @@ test: $(STAMP)
 	@rm -f $(RESULTS)/suite.xml $(RESULTS)/timing.xml
 	status=0; \
 	$(PYTEST) -q $(PARALLEL) -m "not timing" --durations=25 --junitxml=$(RESULTS)/suite.xml || status=1; \
-	$(PYTEST) -q -m timing --durations=5 --junitxml=$(RESULTS)/timing.xml || status=1; \
+	$(PYTEST) -q -n 3 --dist load -m timing --durations=5 --junitxml=$(RESULTS)/timing.xml || status=1; \
 	$(BIN)/python -m tests.groups $(RESULTS)/suite.xml $(RESULTS)/timing.xml || status=1; \
 	exit $$status
 
