@@ -169,10 +169,11 @@ _WARM_UP_SPEC = {
 
 
 #: The runs that compile every kernel: one per solution method with its own kernels (the
-#: rate method runs the explicit one's), then the explicit kernels' other specialisations
-#: (kernels.RELAX: the coupled law, large kinematics). Longest compile first (measured: the
-#: implicit 28 s, large and coupled 23 s, explicit 15 s, coupled 21 s, large 14 s), so that
-#: warm_up(processes=2) shares them out evenly.
+#: rate method runs the explicit one's) and one per other specialisation of the explicit
+#: kernels (kernels.RELAX: the coupled law, large kinematics; a test checks that every one
+#: is here). In an order that two processes share out evenly, each taking the next as it
+#: finishes (compile times measured one after another: implicit 28 s, large and coupled
+#: 23 s, explicit 15 s, coupled 21 s, large 14 s).
 _WARM_UP_RUNS = (
     {"solver.method": "implicit"},
     {"solver.method": "explicit", "materials.model": "coupled", "solver.kinematics": "large"},

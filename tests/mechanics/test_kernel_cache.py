@@ -88,6 +88,18 @@ print(json.dumps({name: len(kernel.signatures) for name, kernel in (
 """
 
 
+def test_warm_up_runs_every_specialisation_of_the_explicit_kernels():
+    """warm_up's runs name each (kinematics, coupled law) of kernels.RELAX, so that a new
+    specialisation is not left to compile in a worker's first job."""
+    from mesocrete.mechanics.kernels import RELAX
+    from mesocrete.simulation import _WARM_UP_RUNS
+
+    covered = {(run.get("solver.kinematics") == "large",
+                run.get("materials.model") in ("coupled", "fracture"))
+               for run in _WARM_UP_RUNS if run["solver.method"] != "implicit"}
+    assert covered == set(RELAX)
+
+
 def test_warm_up_readies_the_kernels_of_both_methods():
     """A worker warms up once (worker/__main__.py): its first implicit job must not compile."""
     done = subprocess.run([sys.executable, "-c", WARMED], capture_output=True, text=True,
