@@ -128,15 +128,32 @@ def running_service(tmp: Path, redis_url: str, n_workers: int = N_WORKERS,
         yield service
     finally:
         service.http.close()
-        for process, _ in processes:
+        _stop(processes)
+
+
+#: How long the service's processes get to stop at the first TERM, seconds.
+STOP_WARM_S = 3.0
+
+
+def _stop(processes: list) -> None:
+    """TERM to all; an RQ worker still busy after STOP_WARM_S (a warm shutdown waits for
+    the job in progress, one the tests left running or queued) gets a second TERM, its
+    cold shutdown (the work-horse killed), then KILL after 10 s. (A wait of 15 s per
+    process made the end of a browser session take 15–30 s.)"""
+    for process, _ in processes:
+        process.terminate()
+    deadline = time.monotonic() + STOP_WARM_S
+    for process, log in processes:
+        try:
+            process.wait(timeout=max(deadline - time.monotonic(), 0.1))
+        except subprocess.TimeoutExpired:
             process.terminate()
-        for process, log in processes:
             try:
-                process.wait(timeout=15)
+                process.wait(timeout=10)
             except subprocess.TimeoutExpired:
                 process.kill()
                 process.wait()
-            log.close()
+        log.close()
 
 
 @pytest.fixture(scope="session")
