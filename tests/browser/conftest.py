@@ -136,10 +136,10 @@ STOP_WARM_S = 3.0
 
 
 def _stop(processes: list) -> None:
-    """TERM to all; an RQ worker still busy after STOP_WARM_S (a warm shutdown waits for
-    the job in progress, one the tests left running or queued) gets a second TERM, its
-    cold shutdown (the work-horse killed), then KILL after 10 s. (A wait of 15 s per
-    process made the end of a browser session take 15–30 s.)"""
+    """TERM to all; an RQ worker still running after STOP_WARM_S (a warm shutdown waits
+    for the job in progress) gets a second TERM, its cold shutdown (the work-horse
+    killed), then KILL after 10 s. (A wait of 15 s per process made the end of a browser
+    session take 15–30 s.)"""
     for process, _ in processes:
         process.terminate()
     deadline = time.monotonic() + STOP_WARM_S
