@@ -108,6 +108,18 @@ class Network:
         return len(self.free)
 
     @property
+    def cells(self) -> slice:
+        """The free bodies: the cells, which come first (then the plates, _bodies); a
+        slice, so that indexing by it gives views."""
+        return slice(0, self.n_cells)
+
+    @cached_property
+    def plates(self) -> np.ndarray:
+        """The plates' body indices (the kinematic bodies after the cells), the servo
+        plate among them."""
+        return np.arange(self.n_cells, self.n_bodies)
+
+    @property
     def n_edges(self) -> int:
         return len(self.kn)
 

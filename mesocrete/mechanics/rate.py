@@ -227,7 +227,7 @@ def plate_forces(network: Network, state: SolverState) -> tuple[float, float]:
     reaction = network.control_reaction(state.body_force)
     direction = network.drive[0, :2]
     norm = float(np.hypot(*direction))
-    plates = np.flatnonzero(~network.free)
+    plates = network.plates
     if network.servo_body >= 0:
         plates = plates[plates != network.servo_body]
     if norm == 0:
@@ -282,13 +282,9 @@ class RateMethod:
         factored = _free_stiffness(network, stiffness)
         self.mode = loading_mode(network, self.timestep, stiffness, factored)
         self.unit_field = _on_grid(unit_control_field(network, stiffness, factored))
-        # the free bodies' share of it and their masses, for _follow_speed; the free
-        # bodies as a slice where they come first (the cells, then the plates: views,
-        # not copies, at every change of speed)
-        n_free = int(np.count_nonzero(network.free))
-        self.free = slice(0, n_free) if network.free[:n_free].all() else network.free
-        self.free_field = self.unit_field[self.free]
-        self.free_mass = self.timestep.mass[self.free]
+        # the free bodies' (the cells') share of it and their masses, for _follow_speed
+        self.free_field = self.unit_field[network.cells]
+        self.free_mass = self.timestep.mass[network.cells]
         if speed_reference is None or speed_reference is network:
             self.first_cracking = first_cracking_control(network, stiffness, factored,
                                                          self.unit_field)
@@ -398,7 +394,7 @@ class RateMethod:
         (second order in a step's move) is in the springs' work."""
         if speed == self.applied_speed:
             return
-        state, free, mass = self.state, self.free, self.free_mass
+        state, free, mass = self.state, self.network.cells, self.free_mass
         before = 0.5 * float(np.sum(mass * state.velocity[free] ** 2))
         # the steady motion of the central differences: the bodies a step's move ahead
         # of the plates (the step moves the plates first, then balances the bodies)
