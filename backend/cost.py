@@ -13,8 +13,9 @@ explicit method finishes, IMPLICIT_FALLBACK_PASSES relaxation steps (C2, 2 mm ce
 measured: docs/BENCHMARKS.md); rate, the steps the plates need to reach the final strain
 at ``solver.rate_speed`` first-cracking controls per loading period, the first-cracking
 control taken as RATE_FIRST_CRACKING_STRAINS cracking strains f_t/E of the strain length
-(measured 3.4-3.7 in compression, 0.5-2.3 in the other tests), the period as
-RATE_STEPS_PER_CELL steps per cell along the strain length (measured 4.0 on C2, C3 and C5), and the
+(measured 3.4-3.7 in compression, 6.0 in biaxial compression, 0.5-2.3 in the other
+tests), the period as RATE_STEPS_PER_CELL steps per cell along the strain length
+(measured 4.0 on C2, C3 and C5), and the
 run RATE_SLOWDOWN times the steps at the base speed (the slow start and approach to the
 peak; C3 full curves: 23 060-25 204 steps against 77 000 estimated). Seconds = spring updates
 / Settings.spring_updates_per_s. The timeout is 4× that plus two minutes, clamped to

@@ -9,7 +9,7 @@ from the web layers (backend/, worker/).
 #: Part of every run's cache key (spec hash + version): raised whenever the solver's answer
 #: to the same spec changes, so the archive never serves a result the code no longer gives.
 #: Versions and what changed in each: CHANGELOG.md.
-__version__ = "0.12.0"
+__version__ = "0.13.0"
 
 from .spec import SpecimenSpec  # noqa: E402
 from .presets import preset, preset_names  # noqa: E402

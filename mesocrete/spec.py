@@ -25,8 +25,9 @@ MAX_CELLS = 200_000
 MIN_SIDE_MM = 1.0
 MIN_CELL_SIZE_MM = 0.01
 
-#: The tests whose peak and full curve 'auto' gives to the rate method: where it meets the
-#: explicit preset's accuracy (docs/SOLVER.md, "Which method runs"; labtests' auto_rate).
+#: The tests whose peak and full curve 'auto' gives to the rate method (the biaxial test's
+#: only between frictionless plates): where it meets the explicit preset's accuracy
+#: (docs/SOLVER.md, "Which method runs"; labtests' auto_rate).
 AUTO_RATE_TESTS = tuple(name for name, test in REGISTRY.items() if test.auto_rate)
 
 #: Paper Table 1: JSCE grading, diameter (mm) -> share of the aggregate area (%).
@@ -652,16 +653,19 @@ class SpecimenSpec(_Model):
         """The method that runs: solver.method, with 'auto' resolved by the question and
         the test, as the speed-versus-error study found (docs/SOLVER.md): implicit for an
         elastic modulus, where it wins; rate for the peak and the full curve in
-        compression, tension and splitting (`LabTest.auto_rate`), where it is 3-8x
-        faster at the explicit preset's accuracy; explicit for bending and biaxial peaks
-        and curves, which the rate method misses by more today, and for a modulus the
+        compression, tension and splitting, and biaxial compression between
+        frictionless plates (`LabTest.auto_rate`), where it is 1.7-8x faster at the
+        explicit preset's accuracy or better; explicit for bending and for biaxial
+        compression between plates with friction (whose corners stick before they slide,
+        so that the rate method's first crack, and with it its speed, comes early: 5.7x
+        the explicit method's steps on a small square at 0.1), and for a modulus the
         implicit method cannot compute."""
         method = self.solver.method
         if method != "auto":
             return method
         if self.loading.deliver == "modulus":
             return "explicit" if self._implicit_refusal() else "implicit"
-        return "rate" if self.loading.test in AUTO_RATE_TESTS else "explicit"
+        return "rate" if REGISTRY[self.loading.test].auto_rate_for(self) else "explicit"
 
     def resolved(self) -> "SpecimenSpec":
         """This spec with solver.method stated as the method that runs: what its

@@ -291,10 +291,14 @@ def test_auto_method_is_implicit_for_the_modulus_rate_for_strengths_explicit_oth
     assert SpecimenSpec().solver.method == "auto"
     for deliver, method in (("modulus", "implicit"), ("peak", "rate"), ("full", "rate")):
         assert build(loading={"deliver": deliver}).solution_method == method, deliver
-    for lab, method in (("DT", "rate"), ("BR", "rate"),          # tension, splitting
-                        ("TPB", "explicit"), ("BX", "explicit")):  # bending, biaxial
+    for lab, method in (("DT", "rate"), ("BR", "rate"), ("BX", "rate"),  # tension,
+                        ("TPB", "explicit")):            # splitting, biaxial; bending
         assert preset(lab).with_deliver("full").solution_method == method, lab
         assert preset(lab).with_deliver("peak").solution_method == method, lab
+    # biaxial only between frictionless plates (the presets'): with friction the rate
+    # method's analysis sticks the corners and runs slowly
+    assert preset("BX").with_values({"plates.friction_coefficient": 0.1}).solution_method \
+        == "explicit"
     for lab in ("DT", "BR", "TPB"):
         assert preset(lab).with_deliver("modulus").solution_method == "implicit", lab
     # where the implicit method does not apply, a modulus is explicit

@@ -242,14 +242,19 @@ class LabTest:
     report_extra: tuple[tuple[str, str], ...] = ()
     #: why the implicit method cannot run this test (None: it can)
     implicit_refusal: str | None = None
-    #: whether solver.method 'auto' gives its peak and full curve to the rate method
-    auto_rate: bool = False
+    #: whether solver.method 'auto' gives its peak and full curve to the rate method: for
+    #: every spec of the test, or (a function of the spec) for those where it wins
+    auto_rate: bool | Callable[["SpecimenSpec"], bool] = False
     #: (suite runs by entry name, this entry's name) -> the validation table's rows of this
     #: entry's run (studies/lab_suite.py): its results against independent references
     validation: Callable[[Mapping[str, Any], str], list[dict]] = _no_validation
     #: the spec of the reference run `results` needs (the biaxial test's uniaxial
     #: strength), or None
     reference: Callable[["SpecimenSpec"], "SpecimenSpec | None"] = lambda spec: None
+
+    def auto_rate_for(self, spec: "SpecimenSpec") -> bool:
+        """Whether 'auto' runs this spec's peak or full curve by the rate method."""
+        return bool(self.auto_rate(spec) if callable(self.auto_rate) else self.auto_rate)
 
     def describe(self) -> dict:
         """The test as the service serves it (GET /api/tests): JSON-able."""

@@ -61,6 +61,18 @@ def results(spec, curve: dict, reference_strength: float | None = None) -> dict:
 
 
 
+def sliding_plates(spec) -> bool:
+    """Whether 'auto' runs this spec by the rate method: between frictionless plates,
+    where its elastic analysis lets them slide as the run does (stiffness.
+    first_load_stiffness). BX: the slow-ramp reference's largest stress to 0.001 % (the
+    explicit preset's to 0.37 %) in 0.59× the preset's steps, halving the speed moves it
+    0.0006 %. Plates with friction stick at the corners in that analysis, which then
+    cracks early and sets a slow speed: on a small square at μ 0.1, 5.7× the explicit
+    method's steps (docs/notes/2026-12-24-frictionless-contacts.md)."""
+    plates = spec.plates
+    return plates.restraint == "friction" and plates.friction_coefficient == 0.0
+
+
 def validation(runs, name: str) -> list[dict]:
     run = runs[name]
     s, ratio = run.summary, run.spec.loading.stress_ratio
@@ -94,6 +106,7 @@ TEST = LabTest(
     description="a square specimen between plates on all four sides, the lateral stress "
                 "held at stress_ratio × the axial stress",
     setup=setup, plates=PLATES, results=results,
+    auto_rate=sliding_plates,
     result_rows=(Result("stress_ratio", "Stress ratio σ2/σ1 (spec)", "−"),
                  Result("stress_ratio_at_peak", "Stress ratio σ2/σ1 at peak", "−"),
                  Result("uniaxial_strength_mpa", "Uniaxial strength of the same specimen", "MPa"),

@@ -127,12 +127,13 @@ def cmod_servo_gain(period_steps: float) -> float:
 
 
 def elastic_cmod_ratio(network: Network) -> float:
-    """CMOD per unit control displacement of the uncracked beam (sparse direct solve)."""
+    """CMOD per unit control displacement of the uncracked beam, its roller and head
+    sliding (first_load_stiffness; sparse direct solve)."""
     import scipy.sparse.linalg as spla
 
-    from .stiffness import assemble_stiffness, free_dofs
+    from .stiffness import first_load_stiffness, free_dofs
 
-    stiffness = assemble_stiffness(network)
+    stiffness = first_load_stiffness(network)
     size = 3 * network.n_bodies
     u = np.zeros(size)
     u[3 * network.driven[:, None] + np.arange(3)] = network.drive

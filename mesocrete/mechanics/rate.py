@@ -13,7 +13,12 @@ interfaces, which then reach their strength long before the specimen's nonlinear
 begins (at 0.053 cracking strains with aggregates 100 × as stiff, 0.35 at 10 ×, 2.6 on
 HSC's 60/35 GPa, against 3.6–3.7 without the contrast); those few cracks' dissipation
 slows the loading where it matters (the dissipated share's rule below). The paper's
-specimens, whose aggregates are the mortar's E, are their own speed network.
+specimens, whose aggregates are the mortar's E, are their own speed network. Every
+elastic solve here is on `first_load_stiffness`: the frictionless plate contacts slide
+(the notched beam's roller and head, plates at μ = 0). Held, they made the beam an arch
+whose first crack came at 2.2× the control it comes at (TPB at 6 mm cells), and the
+biaxial square crack at its corners at a twentieth of it (BX): the beam ran too fast,
+the square 15× too slowly.
 T is Rayleigh's quotient of the deflection under a uniform acceleration along the drive
 (`loading_mode`): the period of the shape the plates' motion imposes. It is not the
 specimen's lowest period: that mode (a lateral sway of the specimen between its plates)
@@ -56,7 +61,7 @@ from ..geometry.mesh import Mesh
 from .network import Network, build_network
 from .state import IncrementOutcome, SolverError, SolverState
 from .stiffness import (TimeStep, UnstableTimeStepError, assemble_stiffness, free_dofs,
-                        stable_time_step)
+                        first_load_stiffness, stable_time_step)
 
 #: Before the peak the speed falls with the share φ of the plates' work that the springs
 #: dissipate (0 while elastic, about 0.5 at the peak): ELASTIC_FACTOR × base /
@@ -133,7 +138,7 @@ def loading_mode(network: Network, timestep: TimeStep, stiffness=None,
     does not excite. factored: `_free_stiffness`'s (dofs, matrix, factor), when the
     caller has it."""
     if stiffness is None:
-        stiffness = assemble_stiffness(network)
+        stiffness = first_load_stiffness(network)
     dofs, matrix, factor = factored or _free_stiffness(network, stiffness)
     mass = timestep.mass.reshape(-1)[dofs]
     direction = np.asarray(network.drive[0], dtype=float).copy()
@@ -220,16 +225,16 @@ def _on_grid(field: np.ndarray, digits: int = FIELD_DIGITS) -> np.ndarray:
 
 
 def plate_forces(network: Network, state: SolverState) -> tuple[float, float]:
-    """(R, I): the control reaction and the sum of all plates' forces along the load
-    (the servo plate's aside), which is zero in equilibrium: the specimen's own inertia
-    and damping force. −Σ drive·F over the driven plates is R; the other plates hold
-    R − I."""
+    """(R, I): the control reaction and the sum of all plates' forces along the load,
+    which is zero in equilibrium: the specimen's own inertia and damping force. −Σ
+    drive·F over the driven plates is R; the other plates hold R − I. The biaxial
+    servo plate counts: it moves across the load, and the friction it carries along it
+    is part of what holds R (before 0.13.0 it was left out, and a biaxial run at μ 0.1
+    reported half that friction, 4.5 % of σ1, on top of its axial stress)."""
     reaction = network.control_reaction(state.body_force)
     direction = network.drive[0, :2]
     norm = float(np.hypot(*direction))
     plates = network.plates
-    if network.servo_body >= 0:
-        plates = plates[plates != network.servo_body]
     if norm == 0:
         return reaction, 0.0
     along = -(state.body_force[plates, :2] @ (direction / norm))
@@ -270,15 +275,17 @@ class RateMethod:
                  speed_reference: Network | None = None):
         """speed_reference: `speed_network`'s answer (None: this network)."""
         solver = spec.solver
-        stiffness = assemble_stiffness(network)
         try:
-            self.timestep = stable_time_step(network, spec, stiffness,
+            # (the masses and the stable bound from every contact's stiffness: a bound
+            # from more stiffness is still a bound)
+            self.timestep = stable_time_step(network, spec, assemble_stiffness(network),
                                              damping=solver.rate_damping)
         except UnstableTimeStepError as error:
             raise SolverError(str(error)) from None
         self.network, self.state, self.solver = network, state, solver
         self.damping = solver.rate_damping
         self.large = solver.kinematics == "large"
+        stiffness = first_load_stiffness(network)
         factored = _free_stiffness(network, stiffness)
         self.mode = loading_mode(network, self.timestep, stiffness, factored)
         self.unit_field = _on_grid(unit_control_field(network, stiffness, factored))
@@ -290,7 +297,7 @@ class RateMethod:
                                                          self.unit_field)
         else:
             self.first_cracking = first_cracking_control(
-                speed_reference, assemble_stiffness(speed_reference))
+                speed_reference, first_load_stiffness(speed_reference))
         # control displacement per step at the base speed
         self.base_speed = _rounded(solver.rate_speed * self.first_cracking
                                    / self.mode.period_steps)

@@ -1,8 +1,11 @@
 """The network's linear (uncracked) stiffness matrix and the stable time step.
 
-The explicit solver never needs the matrix to run; it is assembled here for two jobs:
+The explicit solver never needs the matrix to run; it is assembled here for three jobs:
   * the stable time step: Gershgorin's bound on the largest eigenvalue of M⁻¹K gives a
     rigorous (conservative) limit dt ≤ 2/ω_max for central differences;
+  * the elastic analysis of the rate method and of CMOD control (their loading period,
+    first cracking, static field and CMOD ratio): `first_load_stiffness`, the matrix
+    without the frictionless contacts' shear;
   * verification: `scipy.sparse.linalg.spsolve` on the same network gives the exact
     elastic answer the explicit solver must reproduce (tests/mechanics).
 
@@ -17,6 +20,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..spec import SpecimenSpec
+from .laws import LAW_CONTACT_FRICTION
 from .network import Network
 
 
@@ -66,6 +70,53 @@ def assemble_stiffness(network: Network, kn: np.ndarray | None = None,
     size = 3 * network.n_bodies
     return sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                          shape=(size, size)).tocsr()
+
+
+#: The plates hold the specimen where the stiffest rigid motion of all its cells is at
+#: most this many times as stiff as the softest (rounding leaves the facets' share of a
+#: rigid motion near 1e-13 of the contacts').
+HELD_STIFFNESS_RATIO = 1e8
+
+
+def first_load_stiffness(network: Network) -> sp.csr_matrix:
+    """The elastic stiffness the loading first meets: assemble_stiffness without the
+    shear stiffness of the frictionless plate contacts (Coulomb friction at μ = 0: the
+    bending supports' roller and loading head, every plate of a spec at μ = 0), which
+    slide from the first step. With it a notched beam would be an arch: its roller held
+    sideways, the bottom compressed by the thrust, its first crack at twice the
+    deflection it cracks at. Contact points that lift off under the load are kept (on
+    a small beam 4 of 8; its first cracking is then 2 % from the exact contact
+    solution's, tests/lab_tests/test_elastic.py).
+
+    Where the plates alone would then not hold the specimen (between two frictionless
+    plates a compression specimen may slide sideways as a whole) the contacts keep it:
+    a load along the axis does not move that way, and the matrix must stay definite."""
+    sliding = network.per_spring((network.law == LAW_CONTACT_FRICTION)
+                                 & (network.tan_friction == 0.0))
+    full = assemble_stiffness(network)
+    if not sliding.any():
+        return full
+    released = assemble_stiffness(network, ks=np.where(sliding, 0.0,
+                                                       network.per_spring(network.ks)))
+    return released if _holds(network, released) else full
+
+
+def _holds(network: Network, stiffness: sp.csr_matrix) -> bool:
+    """Whether the plates hold the cells against every rigid motion: the facets' springs
+    take none of it, so its stiffness is the contacts' (rotation about the cells' centre,
+    scaled by their extent so that the three motions compare)."""
+    centroid = network.centroid[network.cells]
+    arm = centroid - centroid.mean(axis=0)
+    extent = max(float(np.abs(arm).max()), 1e-300)
+    modes = np.zeros((network.n_cells, 3, 3))
+    modes[:, 0, 0] = modes[:, 1, 1] = 1.0
+    modes[:, 0, 2], modes[:, 1, 2], modes[:, 2, 2] = -arm[:, 1] / extent, arm[:, 0] / extent, \
+        1.0 / extent
+    modes = modes.reshape(-1, 3)
+    dofs = free_dofs(network)
+    rigid = modes.T @ (stiffness[dofs][:, dofs] @ modes)
+    softest, stiffest = np.linalg.eigvalsh(0.5 * (rigid + rigid.T))[[0, -1]]
+    return bool(softest > 0.0 and stiffest <= HELD_STIFFNESS_RATIO * softest)
 
 
 def free_dofs(network: Network) -> np.ndarray:

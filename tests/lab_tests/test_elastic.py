@@ -11,8 +11,10 @@ from mesocrete.geometry import build_mesh
 from mesocrete.mechanics.explicit import ExplicitMethod
 from mesocrete.mechanics.implicit import ImplicitMethod
 from mesocrete.mechanics.network import build_network
+from mesocrete.mechanics.rate import first_cracking_control
 from mesocrete.mechanics.state import SolverState
-from mesocrete.mechanics.stiffness import free_dofs
+from mesocrete.mechanics.stiffness import assemble_stiffness, first_load_stiffness, free_dofs
+from mesocrete.simulation import simulate
 
 from .conftest import exact_elastic, normal_deformation, small_spec
 
@@ -73,3 +75,38 @@ def test_elastic_response_is_the_sparse_direct_solution(test, method):
         pushed = -float(np.dot(network.servo_direction, state.body_force[network.servo_body]))
         assert pushed == pytest.approx(exact_pushed, rel=1e-4)
         assert pushed == pytest.approx(network.servo_ratio * reaction, rel=1e-5)
+
+
+def test_the_rate_methods_first_cracking_lets_the_beams_roller_and_head_slide():
+    """The rate method's speed comes from the control at which the elastic beam first
+    cracks (rate.first_cracking_control). With the frictionless roller and head held
+    sideways (assemble_stiffness) the beam is an arch whose thrust compresses the notch:
+    it cracked there at 2.4× the exact contact solution's control. first_load_stiffness
+    lets them slide; what is left is the contact points that lift off under the load
+    (4 of this beam's 8), which the exact solution takes out and it keeps."""
+    spec = small_spec("bending")
+    network = build_network(build_mesh(spec), spec)
+    stiffness = first_load_stiffness(network)
+    exact, _, _ = exact_elastic(network, 1.0)
+    exact_control = first_cracking_control(network, stiffness, unit_field=exact.reshape(-1, 3))
+    control = first_cracking_control(network, stiffness)
+    held = first_cracking_control(network, assemble_stiffness(network))
+    print(f"first cracking: exact {exact_control:.4g} mm, first_load_stiffness "
+          f"{control:.4g}, every contact held {held:.4g}")
+    assert control == pytest.approx(exact_control, rel=0.05)
+    assert held > 2 * exact_control    # the arch: what the check above tells apart
+
+
+def test_a_specimen_between_frictionless_plates_keeps_its_contacts_shear_for_the_analysis():
+    """Between two frictionless plates a compression specimen may slide sideways as a
+    whole: without the contacts' shear its stiffness would be singular. Then the rate
+    method's elastic analysis keeps the shear (as before), and the run goes on; where a
+    plate still holds it (the biaxial test's four, at μ = 0) the shear goes."""
+    loose = small_spec("compression", plates={"friction_coefficient": 0.0},
+                       solver={"method": "rate"}, loading={"deliver": "peak"})
+    network = build_network(build_mesh(loose), loose)
+    assert (first_load_stiffness(network) != assemble_stiffness(network)).nnz == 0
+    assert simulate(loose).summary["peak_stress_mpa"] > 0
+    square = small_spec("biaxial", plates={"friction_coefficient": 0.0})
+    boxed = build_network(build_mesh(square), square)
+    assert (first_load_stiffness(boxed) != assemble_stiffness(boxed)).nnz > 0

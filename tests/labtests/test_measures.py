@@ -37,6 +37,9 @@ CHANGED_IN_0_9 = {"BX": {"plates.friction_coefficient": 0.1},
 #: ... and in 0.10.0 the method 'auto' resolves to (an auto spec hashes as that method):
 #: rate for tension and splitting, where it had been explicit.
 CHANGED_IN_0_10 = {"DT": {"solver.method": "explicit"}, "BR": {"solver.method": "explicit"}}
+#: ... and in 0.13.0: rate for biaxial compression between frictionless plates (the
+#: presets since 0.9.0; back at μ 0.1 above, 'auto' gives them the explicit method again)
+CHANGED_IN_0_13 = {"BX": {"solver.method": "explicit"}, "BX05": {"solver.method": "explicit"}}
 
 
 def test_preset_hashes_are_unchanged_by_the_reworded_labels_and_the_new_default_law():
@@ -48,7 +51,8 @@ def test_preset_hashes_are_unchanged_by_the_reworded_labels_and_the_new_default_
         if spec.materials.model != "paper":
             spec = spec.with_values({"materials.model": "paper",
                                      **CHANGED_IN_0_9.get(name, {}),
-                                     **CHANGED_IN_0_10.get(name, {})})
+                                     **CHANGED_IN_0_10.get(name, {}),
+                                     **CHANGED_IN_0_13.get(name, {})})
         return spec.spec_hash()
 
     assert {name: as_before(name) for name in PRESET_HASHES} == PRESET_HASHES

@@ -274,3 +274,21 @@ def test_cmod_control_runs_with_the_rate_method():
     assert cmod[-1] > cmod[0] > 0
     assert np.all(np.diff(cmod) > -0.05 * cmod[-1])
     assert result.summary["flexural_strength_mpa"] > 0
+
+
+def test_a_biaxial_rate_run_with_plate_friction_reports_the_stress_its_servo_holds():
+    """The rate method reports the mean of the load on the driven and the held side
+    (balanced_reaction), the held side summed over every plate along the load. The
+    biaxial servo plate carries friction along it at μ > 0; left out (before 0.13.0),
+    half of it showed up in σ1: σ2/σ1 about 0.95 all along, at a set ratio of 1. At
+    balance the servo holds σ2 = stress_ratio × σ1."""
+    spec = preset("BX").with_values({
+        "geometry.cell_size_mm": 5.0, "geometry.width_mm": 50.0, "geometry.height_mm": 50.0,
+        "loading.max_strain": 0.004, "loading.n_frames": 0, "plates.friction_coefficient": 0.1,
+        "solver.method": "rate"})
+    curve = simulate(spec).curve
+    loaded = curve["stress_mpa"] > 0.5 * curve["stress_mpa"].max()
+    error = np.abs(curve["lateral_stress_mpa"][loaded] / curve["stress_mpa"][loaded] - 1)
+    print(f"|σ2/σ1 − 1| over {loaded.sum()} points: median {np.median(error):.1e}, "
+          f"largest {error.max():.1e}")
+    assert np.median(error) < 1e-3
