@@ -275,17 +275,18 @@ class RateMethod:
                  speed_reference: Network | None = None):
         """speed_reference: `speed_network`'s answer (None: this network)."""
         solver = spec.solver
+        every_contact = assemble_stiffness(network)
         try:
             # (the masses and the stable bound from every contact's stiffness: a bound
             # from more stiffness is still a bound)
-            self.timestep = stable_time_step(network, spec, assemble_stiffness(network),
+            self.timestep = stable_time_step(network, spec, every_contact,
                                              damping=solver.rate_damping)
         except UnstableTimeStepError as error:
             raise SolverError(str(error)) from None
         self.network, self.state, self.solver = network, state, solver
         self.damping = solver.rate_damping
         self.large = solver.kinematics == "large"
-        stiffness = first_load_stiffness(network)
+        stiffness = first_load_stiffness(network, every_contact)
         factored = _free_stiffness(network, stiffness)
         self.mode = loading_mode(network, self.timestep, stiffness, factored)
         self.unit_field = _on_grid(unit_control_field(network, stiffness, factored))

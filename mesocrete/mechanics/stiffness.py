@@ -78,7 +78,8 @@ def assemble_stiffness(network: Network, kn: np.ndarray | None = None,
 HELD_STIFFNESS_RATIO = 1e8
 
 
-def first_load_stiffness(network: Network) -> sp.csr_matrix:
+def first_load_stiffness(network: Network,
+                         full: sp.csr_matrix | None = None) -> sp.csr_matrix:
     """The elastic stiffness the loading first meets: assemble_stiffness without the
     shear stiffness of the frictionless plate contacts (Coulomb friction at μ = 0: the
     bending supports' roller and loading head, every plate of a spec at μ = 0), which
@@ -90,10 +91,12 @@ def first_load_stiffness(network: Network) -> sp.csr_matrix:
 
     Where the plates alone would then not hold the specimen (between two frictionless
     plates a compression specimen may slide sideways as a whole) the contacts keep it:
-    a load along the axis does not move that way, and the matrix must stay definite."""
+    a load along the axis does not move that way, and the matrix must stay definite.
+    full: assemble_stiffness(network), when the caller has it."""
     sliding = network.per_spring((network.law == LAW_CONTACT_FRICTION)
                                  & (network.tan_friction == 0.0))
-    full = assemble_stiffness(network)
+    if full is None:
+        full = assemble_stiffness(network)
     if not sliding.any():
         return full
     released = assemble_stiffness(network, ks=np.where(sliding, 0.0,
