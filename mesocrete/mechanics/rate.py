@@ -30,14 +30,16 @@ body's velocity, and its one-step lead on the plates, by that of the elastic net
 static field (`unit_control_field`): a constant-speed motion along that field is balanced
 at every step, so the start from rest excites no transient (an elastic run is the static
 solution to 1e-10; from rest the first curve points' reaction imbalance was 3–7 % on C2
-and C3).
+and C3). The biaxial servo plate follows too, along the field that holds its push at the
+ratio (since 0.13.0; from rest BX's first points were 2–8 % out of balance); under CMOD
+control the bodies start from rest.
 
 Every quarter period the speed is set again (and changed smoothly over the next quarter):
 it falls with the share of the plates' work the springs dissipate before the peak (the
 peak's rate bias grows with the speed there), runs at POST_PEAK_FACTOR on the softening
 branch, is cut wherever the kinetic energy exceeds KINETIC_TARGET of the stored one, and
 never exceeds the control reached so far per KINETIC_PERIODS periods (the start, where K/U
-is the steady motion's (v / u ω)²; from rest under a servo KINETIC_PERIODS_FROM_REST).
+is the steady motion's (v / u ω)²; from rest under CMOD control KINETIC_PERIODS_FROM_REST).
 
 Each curve point records what says the path was quasi-static (`quasi_static_measures`):
 kinetic over stored energy, the out-of-balance ratio, and the plates' reactions' imbalance
@@ -92,8 +94,9 @@ SMOOTH_PIECES = 4
 #: follow each change of the plates' speed (RateMethod._follow_speed), so the start
 #: excites no transient; what K/U is left is the steady motion's own kinetic energy,
 #: K/U ≈ (v / u ω)², which 4 periods keep below 0.6 % (C2, C3, DT, BR: 0.24–0.63 % at
-#: the most before the peak; at 3 periods 1.1 %). A start from rest without the
-#: following (under a servo) rings, and keeps 6 periods (its K/U near 0.5 %).
+#: the most before the peak; at 3 periods 1.1 %; BX and BX05, their servo plate
+#: following too: 0.52 %). A start from rest without the following (under CMOD control)
+#: rings, and keeps 6 periods (its K/U near 0.5 %).
 KINETIC_PERIODS = 4.0
 KINETIC_PERIODS_FROM_REST = 6.0
 
@@ -154,17 +157,41 @@ def loading_mode(network: Network, timestep: TimeStep, stiffness=None,
     return LoadingMode(period=period, period_steps=period / timestep.dt)
 
 
-def unit_control_field(network: Network, stiffness, factored=None) -> np.ndarray:
+def unit_control_field(network: Network, stiffness, factored=None,
+                       servo: bool = False) -> np.ndarray:
     """(n_bodies, 3) the elastic network's displacement for a unit control (the driven
-    plates moved by their drive, the other plates held): one static solve."""
+    plates moved by their drive, the other plates held): one static solve. servo: a
+    force-controlled plate (the biaxial servo) moves too, as the kernel's servo holds
+    it: the solve is combined with a second one, that plate moved along its direction,
+    so that its push is servo_ratio × the control reaction (held, the state is the
+    uniaxial-strain one, σ2 = ν/(1 − ν)·σ1 elastically, whatever the ratio)."""
     dofs, _, factor = factored or _free_stiffness(network, stiffness)
     size = 3 * network.n_bodies
+    held = np.setdiff1d(np.arange(size), dofs)
+
+    def solved(prescribed: np.ndarray) -> np.ndarray:
+        u = prescribed.copy()
+        u[dofs] = factor.solve(-(stiffness[dofs][:, held] @ prescribed[held]))
+        return u
+
     prescribed = np.zeros(size)
     prescribed[3 * network.driven[:, None] + np.arange(3)] = network.drive
-    held = np.setdiff1d(np.arange(size), dofs)
-    u = prescribed.copy()
-    u[dofs] = factor.solve(-(stiffness[dofs][:, held] @ prescribed[held]))
+    u = solved(prescribed)
+    if servo and network.servo_body >= 0:
+        moved = np.zeros(size)
+        moved[3 * network.servo_body + np.arange(3)] = network.servo_direction
+        w = solved(moved)
+        (r1, p1), (r2, p2) = _plate_loads(network, stiffness, u), _plate_loads(network, stiffness, w)
+        u = u + (network.servo_ratio * r1 - p1) / (p2 - network.servo_ratio * r2) * w
     return u.reshape(-1, 3)
+
+
+def _plate_loads(network: Network, stiffness, u: np.ndarray) -> tuple[float, float]:
+    """(control reaction, the servo plate's push along its direction) of the elastic
+    displacement u (3·n_bodies): what the plates apply to the springs."""
+    force = (stiffness @ u).reshape(-1, 3)
+    reaction = float(np.sum(network.drive * force[network.driven]))
+    return reaction, float(np.dot(network.servo_direction, force[network.servo_body]))
 
 
 def first_cracking_control(network: Network, stiffness, factored=None,
@@ -289,13 +316,18 @@ class RateMethod:
         stiffness = first_load_stiffness(network, every_contact)
         factored = _free_stiffness(network, stiffness)
         self.mode = loading_mode(network, self.timestep, stiffness, factored)
-        self.unit_field = _on_grid(unit_control_field(network, stiffness, factored))
+        # c₁ from the state with a force-controlled plate held: with its push the first
+        # nonlinearity of equal biaxial compression is the springs' compressive yield,
+        # which c₁ does not look for (measured: BX then ran 29× faster, K/U 11 %)
+        held = _on_grid(unit_control_field(network, stiffness, factored))
+        self.unit_field = (held if network.servo_body < 0 else
+                           _on_grid(unit_control_field(network, stiffness, factored,
+                                                       servo=True)))
         # the free bodies' (the cells') share of it and their masses, for _follow_speed
         self.free_field = self.unit_field[network.cells]
         self.free_mass = self.timestep.mass[network.cells]
         if speed_reference is None or speed_reference is network:
-            self.first_cracking = first_cracking_control(network, stiffness, factored,
-                                                         self.unit_field)
+            self.first_cracking = first_cracking_control(network, stiffness, factored, held)
         else:
             self.first_cracking = first_cracking_control(
                 speed_reference, first_load_stiffness(speed_reference))
@@ -318,9 +350,13 @@ class RateMethod:
             self.base_speed = _rounded(self.base_speed * self.cmod_ratio)
             self.speed = self.base_speed
         # the bodies follow the elastic network's field while nothing has cracked
-        # (_follow_speed); not under a servo (CMOD control, a force-controlled plate),
-        # whose plates' speed the unit field does not give
-        self.follows_elastic = self.cmod_gain == 0.0 and network.servo_body < 0
+        # (_follow_speed), the force-controlled plate among them (its speed along its
+        # direction per unit of control: servo_lead); not under CMOD control, whose
+        # head's speed the unit field does not give
+        self.follows_elastic = self.cmod_gain == 0.0
+        self.servo_lead = (float(np.dot(self.unit_field[network.servo_body],
+                                        network.servo_direction))
+                           if network.servo_body >= 0 else 0.0)
         self.start_periods = (KINETIC_PERIODS if self.follows_elastic
                               else KINETIC_PERIODS_FROM_REST)
         self.post_peak = False
@@ -410,6 +446,15 @@ class RateMethod:
         state.velocity[free] += change / self.timestep.dt
         state.displacement[free] += change
         after = 0.5 * float(np.sum(mass * state.velocity[free] ** 2))
+        servo = self.network.servo_body
+        if servo >= 0:
+            # the force-controlled plate: a body along its direction (kernels.servo_step)
+            servo_mass = self.timestep.mass[servo, 0]
+            before += 0.5 * servo_mass * state.velocity[servo, 0] ** 2
+            lead = (speed - self.applied_speed) * self.servo_lead
+            state.velocity[servo, 0] += lead / self.timestep.dt
+            state.displacement[servo] += lead * self.network.servo_direction
+            after += 0.5 * servo_mass * state.velocity[servo, 0] ** 2
         state.external_work[0] += after - before
         self.applied_speed = speed
 

@@ -110,3 +110,28 @@ def test_a_specimen_between_frictionless_plates_keeps_its_contacts_shear_for_the
     square = small_spec("biaxial", plates={"friction_coefficient": 0.0})
     boxed = build_network(build_mesh(square), square)
     assert (first_load_stiffness(boxed) != assemble_stiffness(boxed)).nnz > 0
+
+
+def test_an_elastic_biaxial_rate_run_is_its_static_solution_at_every_point():
+    """While nothing cracks, the rate method's bodies follow the elastic field at the
+    plates' speed, the biaxial servo plate with them (rate.unit_control_field with the
+    servo's push): every curve point, from the first on, is the sparse direct solution
+    with σ2 = stress_ratio × σ1, up to the 7 of 110 contact points that lift off in the
+    exact solution and stay in the field (measured: the secant 9e-5 from it at the
+    first point, 8e-6 from the tenth; the plates' imbalance at most 2.4e-4). Started
+    from rest without the servo in the field (before 0.13.0): 6.5e-4 and 2.2e-3."""
+    spec = small_spec("biaxial", plates=PLATES["biaxial"], solver={"method": "rate"},
+                      materials={"mortar": {"tensile_strength_mpa": 50.0}},
+                      loading={"deliver": "peak", "max_strain": 0.001, "n_frames": 0})
+    network = build_network(build_mesh(spec), spec)
+    result = simulate(spec)
+    curve = result.curve
+    assert curve["n_cracked"][-1] == 0 and len(curve["strain"]) > 40
+    _, exact_reaction, _ = exact_elastic(network, 1.0)
+    secant = curve["force_n"] / curve["displacement_mm"] / exact_reaction - 1.0
+    print(f"secant from the exact one: at most {np.abs(secant).max():.1e}; imbalance at "
+          f"most {curve['reaction_imbalance'].max():.1e}")
+    assert np.abs(secant).max() < 2e-4
+    assert np.abs(curve["lateral_stress_mpa"] / curve["stress_mpa"] - 1.0).max() < 2e-4
+    assert curve["reaction_imbalance"].max() < 1e-3
+    assert result.summary["quasi_static"]["flagged_points"] == 0
