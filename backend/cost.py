@@ -15,9 +15,9 @@ at ``solver.rate_speed`` first-cracking controls per loading period, the first-c
 control taken as RATE_FIRST_CRACKING_STRAINS cracking strains f_t/E of the strain length
 (measured 3.4-3.7 in compression, 6.0 in biaxial compression, 0.5-2.3 in the other
 tests), the period as RATE_STEPS_PER_CELL steps per cell along the strain length
-(measured 4.0 on C2, C3 and C5), and the
-run RATE_SLOWDOWN times the steps at the base speed (the slow start and approach to the
-peak; C3 full curves: 23 060-25 204 steps against 77 000 estimated). Seconds = spring updates
+(measured 4.0 on C2, C3 and C5), and the run RATE_SLOWDOWN times the steps at the base
+speed (the slow start and approach to the peak; C3 full curves: 23 060-25 204 steps
+against 77 000 estimated). Seconds = spring updates
 / Settings.spring_updates_per_s. The timeout is 4× that plus two minutes, clamped to
 [job_timeout_min_s, job_timeout_max_s].
 """

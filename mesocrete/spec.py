@@ -25,11 +25,6 @@ MAX_CELLS = 200_000
 MIN_SIDE_MM = 1.0
 MIN_CELL_SIZE_MM = 0.01
 
-#: The tests whose peak and full curve 'auto' gives to the rate method (the biaxial test's
-#: only between frictionless plates): where it meets the explicit preset's accuracy
-#: (docs/SOLVER.md, "Which method runs"; labtests' auto_rate).
-AUTO_RATE_TESTS = tuple(name for name, test in REGISTRY.items() if test.auto_rate)
-
 #: Paper Table 1: JSCE grading, diameter (mm) -> share of the aggregate area (%).
 JSCE_GRADING: tuple[tuple[float, float], ...] = (
     (6.0, 12.0), (8.0, 14.0), (10.0, 13.0), (12.0, 11.0),

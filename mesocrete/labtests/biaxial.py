@@ -60,15 +60,14 @@ def results(spec, curve: dict, reference_strength: float | None = None) -> dict:
                                            if spec.plates.restraint == "friction" else None)}
 
 
-
 def sliding_plates(spec) -> bool:
     """Whether 'auto' runs this spec by the rate method: between frictionless plates,
     where its elastic analysis lets them slide as the run does (stiffness.
     first_load_stiffness). BX: the slow-ramp reference's largest stress to 0.001 % (the
     explicit preset's to 0.37 %) in 0.58× the preset's steps, no point flagged, halving
-    the speed moves it 0.001 %. Plates with friction stick at the corners in that analysis, which then
-    cracks early and sets a slow speed: on a small square at μ 0.1, 5.7× the explicit
-    method's steps (docs/notes/2026-12-24-frictionless-contacts.md)."""
+    the speed moves it 0.001 %. Plates with friction stick at the corners in that
+    analysis, which then cracks early and sets a slow speed: on a small square at μ 0.1,
+    5.7× the explicit method's steps (docs/notes/2026-12-24-frictionless-contacts.md)."""
     plates = spec.plates
     return plates.restraint == "friction" and plates.friction_coefficient == 0.0
 

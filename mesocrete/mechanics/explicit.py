@@ -24,7 +24,8 @@ from .kernel_state import Bodies, Control
 from .laws import CRACKING_LAWS
 from .network import Network
 from .state import IncrementOutcome, SolverError, SolverState
-from .stiffness import TimeStep, UnstableTimeStepError, stable_time_step
+from .stiffness import (TimeStep, UnstableTimeStepError, first_load_stiffness, free_dofs,
+                        stable_time_step)
 
 DEFAULT_TIME_STEP_SAFETY = Solver.model_fields["time_step_safety"].default
 
@@ -126,14 +127,13 @@ def cmod_servo_gain(period_steps: float) -> float:
     return min(CMOD_SERVO_GAIN, 1.0 / period_steps)
 
 
-def elastic_cmod_ratio(network: Network) -> float:
+def elastic_cmod_ratio(network: Network, stiffness=None) -> float:
     """CMOD per unit control displacement of the uncracked beam, its roller and head
-    sliding (first_load_stiffness; sparse direct solve)."""
+    sliding (first_load_stiffness, when the caller has it; sparse direct solve)."""
     import scipy.sparse.linalg as spla
 
-    from .stiffness import first_load_stiffness, free_dofs
-
-    stiffness = first_load_stiffness(network)
+    if stiffness is None:
+        stiffness = first_load_stiffness(network)
     size = 3 * network.n_bodies
     u = np.zeros(size)
     u[3 * network.driven[:, None] + np.arange(3)] = network.drive
@@ -182,8 +182,9 @@ class ExplicitMethod:
         if spec.loading.control == "cmod":
             from .rate import loading_mode   # (rate builds on this module)
 
-            period = loading_mode(network, self.timestep).period_steps
-            self.cmod_gain = cmod_servo_gain(period) / elastic_cmod_ratio(network)
+            stiffness = first_load_stiffness(network)
+            period = loading_mode(network, self.timestep, stiffness).period_steps
+            self.cmod_gain = cmod_servo_gain(period) / elastic_cmod_ratio(network, stiffness)
 
     def advance(self, plate_step: float, reaction_floor: float) -> IncrementOutcome:
         """Ramp the driven plates by plate_step (mm) of control, then relax."""

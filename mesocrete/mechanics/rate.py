@@ -157,33 +157,37 @@ def loading_mode(network: Network, timestep: TimeStep, stiffness=None,
     return LoadingMode(period=period, period_steps=period / timestep.dt)
 
 
-def unit_control_field(network: Network, stiffness, factored=None,
-                       servo: bool = False) -> np.ndarray:
-    """(n_bodies, 3) the elastic network's displacement for a unit control (the driven
-    plates moved by their drive, the other plates held): one static solve. servo: a
-    force-controlled plate (the biaxial servo) moves too, as the kernel's servo holds
-    it: the solve is combined with a second one, that plate moved along its direction,
-    so that its push is servo_ratio × the control reaction (held, the state is the
-    uniaxial-strain one, σ2 = ν/(1 − ν)·σ1 elastically, whatever the ratio)."""
+def _plates_solved(network: Network, stiffness, factored, prescribed: np.ndarray
+                   ) -> np.ndarray:
+    """(3·n_bodies,) the elastic displacement with the plates' DOFs prescribed as given
+    (the cells' found by one static solve)."""
     dofs, _, factor = factored or _free_stiffness(network, stiffness)
-    size = 3 * network.n_bodies
-    held = np.setdiff1d(np.arange(size), dofs)
+    held = np.setdiff1d(np.arange(3 * network.n_bodies), dofs)
+    u = prescribed.copy()
+    u[dofs] = factor.solve(-(stiffness[dofs][:, held] @ prescribed[held]))
+    return u
 
-    def solved(prescribed: np.ndarray) -> np.ndarray:
-        u = prescribed.copy()
-        u[dofs] = factor.solve(-(stiffness[dofs][:, held] @ prescribed[held]))
-        return u
 
-    prescribed = np.zeros(size)
+def unit_control_field(network: Network, stiffness, factored=None) -> np.ndarray:
+    """(n_bodies, 3) the elastic network's displacement for a unit control (the driven
+    plates moved by their drive, the other plates held): one static solve."""
+    prescribed = np.zeros(3 * network.n_bodies)
     prescribed[3 * network.driven[:, None] + np.arange(3)] = network.drive
-    u = solved(prescribed)
-    if servo and network.servo_body >= 0:
-        moved = np.zeros(size)
-        moved[3 * network.servo_body + np.arange(3)] = network.servo_direction
-        w = solved(moved)
-        (r1, p1), (r2, p2) = _plate_loads(network, stiffness, u), _plate_loads(network, stiffness, w)
-        u = u + (network.servo_ratio * r1 - p1) / (p2 - network.servo_ratio * r2) * w
-    return u.reshape(-1, 3)
+    return _plates_solved(network, stiffness, factored, prescribed).reshape(-1, 3)
+
+
+def with_servo_push(network: Network, stiffness, factored, field: np.ndarray) -> np.ndarray:
+    """unit_control_field's field with the force-controlled plate (the biaxial servo)
+    moving as the kernel's servo holds it: combined with a second solve, that plate
+    moved along its direction, so that its push is servo_ratio × the control reaction
+    (held, the state is the uniaxial-strain one, σ2 = ν/(1 − ν)·σ1 elastically, whatever
+    the ratio)."""
+    moved = np.zeros(3 * network.n_bodies)
+    moved[3 * network.servo_body + np.arange(3)] = network.servo_direction
+    u, w = field.reshape(-1), _plates_solved(network, stiffness, factored, moved)
+    (r1, p1), (r2, p2) = _plate_loads(network, stiffness, u), _plate_loads(network, stiffness, w)
+    return (u + (network.servo_ratio * r1 - p1) / (p2 - network.servo_ratio * r2) * w
+            ).reshape(-1, 3)
 
 
 def _plate_loads(network: Network, stiffness, u: np.ndarray) -> tuple[float, float]:
@@ -319,10 +323,10 @@ class RateMethod:
         # c₁ from the state with a force-controlled plate held: with its push the first
         # nonlinearity of equal biaxial compression is the springs' compressive yield,
         # which c₁ does not look for (measured: BX then ran 29× faster, K/U 11 %)
-        held = _on_grid(unit_control_field(network, stiffness, factored))
+        field = unit_control_field(network, stiffness, factored)
+        held = _on_grid(field)
         self.unit_field = (held if network.servo_body < 0 else
-                           _on_grid(unit_control_field(network, stiffness, factored,
-                                                       servo=True)))
+                           _on_grid(with_servo_push(network, stiffness, factored, field)))
         # the free bodies' (the cells') share of it and their masses, for _follow_speed
         self.free_field = self.unit_field[network.cells]
         self.free_mass = self.timestep.mass[network.cells]
@@ -345,7 +349,7 @@ class RateMethod:
         if spec.loading.control == "cmod":
             # the target rises at the mouth's rate; the head follows as a servo, at most
             # a few times the head speed that gives this rate elastically
-            self.cmod_ratio = elastic_cmod_ratio(network)
+            self.cmod_ratio = elastic_cmod_ratio(network, stiffness)
             self.cmod_gain = cmod_servo_gain(self.mode.period_steps) / self.cmod_ratio
             self.base_speed = _rounded(self.base_speed * self.cmod_ratio)
             self.speed = self.base_speed
